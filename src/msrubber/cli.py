@@ -1,0 +1,169 @@
+"""The ``msrubber`` command line: thin wrappers over the public API.
+
+Errors print one line on stderr (``msrubber: error: ...``) and exit with status 2, with no
+traceback and no output file left behind.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .exceptions import MSRubberError
+
+PAPER_STRAINS = (0.01, 0.02, 0.05)
+PAPER_FIELDS = (0.0, 0.17, 0.34, 0.51, 0.68, 0.83)
+PAPER_FREQUENCIES = (1, 2, 5, 10, 20, 30, 40, 50, 60, 70, 80)
+
+
+class FloatList(click.ParamType):
+    """A comma-separated list of finite floats, e.g. ``0.01,0.02,0.05``."""
+
+    name = "LIST"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        out = []
+        for item in str(value).split(","):
+            item = item.strip()
+            try:
+                v = float(item)
+            except ValueError:
+                self.fail(f"{item!r} is not a number", param, ctx)
+            if not np.isfinite(v):
+                self.fail(f"{item!r} is not finite", param, ctx)
+            out.append(v)
+        if not out:
+            self.fail("empty list", param, ctx)
+        return tuple(out)
+
+
+FLOATS = FloatList()
+
+
+def _load_params(params: str | None, model: str):
+    from .materials import load_parameters
+    from .parameter_sets import DEFAULT_FRACTIONAL, DEFAULT_MAXWELL, available_parameter_sets, get_parameter_set
+
+    if params is None:
+        return get_parameter_set(DEFAULT_MAXWELL if model == "maxwell" else DEFAULT_FRACTIONAL)
+    if params in available_parameter_sets():
+        return get_parameter_set(params)
+    return load_parameters(params)
+
+
+def _emit_json(obj) -> None:
+    click.echo(json.dumps(obj, indent=2, allow_nan=False))
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="msrubber")
+def cli():
+    """msrubber: magneto-sensitive rubber for semi-active vibration control.
+
+    Implements the chain of Wang et al. (2021), Front. Mater. 8:659780: the constitutive model of MS
+    rubber, its dynamic modulus, and (as they land) identification, the inverse model, H-infinity
+    static output feedback and quarter-car simulation. All quantities are SI: strain [-], stress and
+    modulus [Pa], flux density [T], frequency [Hz], time [s].
+    """
+
+
+PARAMS_HELP = ("Material parameters: a JSON file with the keys mu_e0, G1.., eta1.., tau_fmax0, gamma_half0, B_s, "
+               "delta1..3 (and a, b), or a built-in set name (wang2021-round1, wang2021-round2, wang2021-round3). "
+               "Default: wang2021-round3 for maxwell, wang2021-round1 for fractional.")
+
+
+@cli.command()
+@click.option("--strain", type=FLOATS, default=None,
+              help="Strain amplitude(s) gamma0 [-], > 0, comma-separated. Default: the paper's 0.01,0.02,0.05.")
+@click.option("--field", type=FLOATS, default=None,
+              help="Flux density B [T], >= 0, comma-separated. Default: the paper's 0,0.17,0.34,0.51,0.68,0.83.")
+@click.option("--frequency", type=FLOATS, default=None,
+              help="Frequency f [Hz], > 0, comma-separated. Default: the paper's 1,2,5,10,...,80.")
+@click.option("--params", "params", default=None, metavar="FILE.json|NAME", help=PARAMS_HELP)
+@click.option("--model", type=click.Choice(["maxwell", "fractional"]), default="maxwell", show_default=True,
+              help="Viscoelastic branch: N parallel Maxwell elements, or the fractional element b*D^a.")
+@click.option("--method", type=click.Choice(["frequency", "time"]), default="frequency", show_default=True,
+              help="frequency: Eq. (3) with the friction describing function; time: simulation to steady state.")
+@click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
+              help="Maxwell recursion: exact for piecewise-linear strain, or Eq. (6) as printed (midpoint gain).")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object: keys magnitude_Pa and loss_factor (lists, with the grid, for lists).")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the table as CSV to this file instead of standard output.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Draw |G*| and loss factor against frequency, one line per field, per strain amplitude (PNG).")
+def modulus(strain, field, frequency, params, model, method, maxwell_update, as_json, out, plot):
+    """Dynamic shear modulus |G*| [Pa] and loss factor [-] under sinusoidal strain at constant field.
+
+    With one value of each of --strain, --field and --frequency it prints the two numbers; with lists
+    (or the defaults, the paper's 3 x 6 x 11 grid) it prints a CSV table with the columns
+    strain_amplitude, field_T, frequency_Hz, modulus_Pa, loss_factor.
+    """
+    from ._io import atomic_write_text
+    from .materials import MSRubber
+
+    p = _load_params(params, model)
+    rubber = MSRubber(p, viscoelastic=model, maxwell_update=maxwell_update)
+    strains = strain or PAPER_STRAINS
+    fields = field or PAPER_FIELDS
+    freqs = frequency or PAPER_FREQUENCIES
+    g0, B, f = np.meshgrid(np.array(strains), np.array(fields), np.array(freqs), indexing="ij")
+    res = rubber.dynamic_modulus(g0.ravel(), B.ravel(), f.ravel(), method=method)
+    single = res.magnitude.size == 1
+    if plot:
+        from .plotting import plot_modulus
+
+        plot_modulus(rubber, strains, fields, freqs, plot, method=method)
+    rows = res.to_rows()
+    if as_json:
+        if single:
+            _emit_json({"magnitude_Pa": rows[0]["modulus_Pa"], "loss_factor": rows[0]["loss_factor"]})
+        else:
+            _emit_json({
+                "strain_amplitude": [r["strain_amplitude"] for r in rows],
+                "field_T": [r["field_T"] for r in rows],
+                "frequency_Hz": [r["frequency_Hz"] for r in rows],
+                "magnitude_Pa": [r["modulus_Pa"] for r in rows],
+                "loss_factor": [r["loss_factor"] for r in rows],
+            })
+        return
+    if single and not out:
+        click.echo(f"|G*| = {rows[0]['modulus_Pa']:.6g} Pa, loss factor = {rows[0]['loss_factor']:.6g}")
+        return
+    from .identification.data import rows_to_csv
+
+    text = rows_to_csv(rows)
+    if out:
+        atomic_write_text(out, text)
+    else:
+        click.echo(text, nl=False)
+
+
+def main(argv=None) -> None:
+    """Entry point of the ``msrubber`` console script."""
+    try:
+        cli.main(args=argv, prog_name="msrubber", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        click.echo("msrubber: error: aborted", err=True)
+        sys.exit(2)
+    except click.ClickException as exc:
+        click.echo(f"msrubber: error: {exc.format_message()}", err=True)
+        sys.exit(2)
+    except MSRubberError as exc:
+        click.echo(f"msrubber: error: {exc}", err=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        click.echo("msrubber: error: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,51 @@
+"""Exception hierarchy of msrubber.
+
+Every error that the library raises on purpose derives from :class:`MSRubberError`, so that the
+command line can print one line and exit with status 2 for all of them, and so that users can
+catch the specific class that concerns them.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MSRubberError",
+    "ParameterError",
+    "InputError",
+    "DataError",
+    "ConvergenceError",
+    "InfeasibleError",
+    "SolverError",
+    "DimensionError",
+]
+
+
+class MSRubberError(Exception):
+    """Base class of every error raised on purpose by msrubber."""
+
+
+class ParameterError(MSRubberError, ValueError):
+    """A material, vehicle or controller parameter is missing, unknown, non-finite or out of range."""
+
+
+class InputError(MSRubberError, ValueError):
+    """A call argument (strain amplitude, field, frequency, time step, ...) is invalid."""
+
+
+class DataError(MSRubberError, ValueError):
+    """A data file is malformed: missing column, non-numeric cell, NaN, empty file, ..."""
+
+
+class ConvergenceError(MSRubberError, RuntimeError):
+    """An iterative method (Newton, bisection, coordinate descent) did not converge."""
+
+
+class InfeasibleError(MSRubberError, RuntimeError):
+    """An optimisation problem has no solution, e.g. no static output feedback stabilises a plant."""
+
+
+class SolverError(MSRubberError, RuntimeError):
+    """An external numerical solver (SDP, least squares) failed."""
+
+
+class DimensionError(MSRubberError, ValueError):
+    """Matrices or vectors have inconsistent shapes."""

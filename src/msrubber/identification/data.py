@@ -1,0 +1,115 @@
+"""The rheometer-data CSV schema (docs/data-format.md): reading with validation, and writing.
+
+Columns (header names exact, any order, extra columns allowed; lines starting with ``#`` are
+comments)::
+
+    strain_amplitude [-]  field_T [T]  frequency_Hz [Hz]  modulus_Pa [Pa] (|G*|)  loss_factor [-]
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Mapping
+
+import numpy as np
+
+from ..exceptions import DataError
+
+__all__ = ["MODULUS_COLUMNS", "ModulusData", "read_modulus_csv", "rows_to_csv"]
+
+MODULUS_COLUMNS = ("strain_amplitude", "field_T", "frequency_Hz", "modulus_Pa", "loss_factor")
+
+
+@dataclass(frozen=True)
+class ModulusData:
+    """Measured dynamic modulus on a set of conditions (one entry per measurement)."""
+
+    strain_amplitude: np.ndarray
+    field: np.ndarray
+    frequency: np.ndarray
+    magnitude: np.ndarray
+    loss_factor: np.ndarray
+    source: str = ""
+
+    def __len__(self) -> int:
+        return int(self.magnitude.shape[0])
+
+    @property
+    def complex_modulus(self) -> np.ndarray:
+        """G* rebuilt from |G*| and the loss factor: G' = |G*|/sqrt(1+eta^2), G'' = eta G' [Pa]."""
+        storage = self.magnitude / np.sqrt(1.0 + self.loss_factor**2)
+        return storage + 1j * self.loss_factor * storage
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+def rows_to_csv(rows: Iterable[Mapping[str, float]], header_comment: str | None = None,
+                columns: tuple[str, ...] = MODULUS_COLUMNS) -> str:
+    """CSV text of ``rows`` with the schema's columns; ``header_comment`` lines are prefixed ``# ``."""
+    buf = io.StringIO()
+    if header_comment:
+        for line in header_comment.splitlines():
+            buf.write(f"# {line}\n" if line else "#\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([_fmt(r[c]) for c in columns])
+    return buf.getvalue()
+
+
+def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:
+    """Read and validate a rheometer CSV file.
+
+    Raises
+    ------
+    DataError
+        For a missing file, an empty file, a missing column, a non-numeric or non-finite cell, a
+        non-positive modulus or frequency or strain amplitude, a negative field or loss factor. The
+        message names the file, the line and the column.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise DataError(f"cannot read data file {str(p)!r}: {exc.strerror}") from None
+    lines = [(i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise DataError(f"{p}: the file is empty (no header and no data)")
+    header_line, header = lines[0]
+    names = [h.strip() for h in next(csv.reader([header]))]
+    missing = [c for c in MODULUS_COLUMNS if c not in names]
+    if missing:
+        raise DataError(f"{p}, line {header_line}: missing column(s) {', '.join(missing)} (header is {', '.join(names)})")
+    idx = {c: names.index(c) for c in MODULUS_COLUMNS}
+    if len(lines) == 1:
+        raise DataError(f"{p}: no data rows after the header on line {header_line}")
+    cols: dict[str, list[float]] = {c: [] for c in MODULUS_COLUMNS}
+    for lineno, line in lines[1:]:
+        cells = next(csv.reader([line]))
+        for c in MODULUS_COLUMNS:
+            if idx[c] >= len(cells):
+                raise DataError(f"{p}, line {lineno}, column {c}: missing cell")
+            raw = cells[idx[c]].strip()
+            try:
+                v = float(raw)
+            except ValueError:
+                raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not a number") from None
+            if not math.isfinite(v):
+                raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not finite")
+            if c in ("modulus_Pa", "frequency_Hz", "strain_amplitude") and v <= 0:
+                raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be > 0")
+            if c in ("field_T", "loss_factor") and v < 0:
+                raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be >= 0")
+            cols[c].append(v)
+    return ModulusData(
+        strain_amplitude=np.array(cols["strain_amplitude"]), field=np.array(cols["field_T"]),
+        frequency=np.array(cols["frequency_Hz"]), magnitude=np.array(cols["modulus_Pa"]),
+        loss_factor=np.array(cols["loss_factor"]), source=str(p),
+    )

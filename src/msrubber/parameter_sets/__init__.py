@@ -1,0 +1,38 @@
+"""Cited parameter sets, by name.
+
+>>> from msrubber.parameter_sets import get_parameter_set, available_parameter_sets
+>>> "wang2021-round3" in available_parameter_sets()
+True
+"""
+
+from __future__ import annotations
+
+from ..exceptions import ParameterError
+from ..materials.parameters import MSRubberParameters
+from . import wang2021
+
+__all__ = ["get_parameter_set", "available_parameter_sets", "DEFAULT_MAXWELL", "DEFAULT_FRACTIONAL"]
+
+_REGISTRY: dict[str, MSRubberParameters] = {
+    "wang2021-round1": wang2021.round1,
+    "wang2021-round2": wang2021.round2,
+    "wang2021-round3": wang2021.round3,
+}
+
+#: the full field-dependent Maxwell model of the paper
+DEFAULT_MAXWELL = "wang2021-round3"
+#: the paper's only fractional set (zero field, no field dependence)
+DEFAULT_FRACTIONAL = "wang2021-round1"
+
+
+def available_parameter_sets() -> list[str]:
+    """Names of the built-in parameter sets."""
+    return sorted(_REGISTRY)
+
+
+def get_parameter_set(name: str) -> MSRubberParameters:
+    """A built-in parameter set by name (see :func:`available_parameter_sets`)."""
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise ParameterError(f"unknown parameter set {name!r}; available: {', '.join(available_parameter_sets())}") from None

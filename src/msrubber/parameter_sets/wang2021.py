@@ -1,0 +1,44 @@
+"""Material parameters identified by Wang et al. (2021), Section 2.2.
+
+Source: Wang B, Hu T, Shen L, Li J, Xu Z, Kari L, Gong X (2021) Magneto-Sensitive Rubber in a Vehicle
+Application Context - Exploring the Potential. Front. Mater. 8:659780. doi:10.3389/fmats.2021.659780
+
+* Round 1: fractional element + friction + elastic spring, fitted at zero field (33 points).
+  Note: the paper prints b = 3.4587e4, the same digits as mu_e0; it may be a transcription slip in
+  the paper, but the value gives a plausible modulus and is used as printed (docs/interpretations.md).
+* Round 2: three Maxwell elements + elastic spring at zero field, with tau_fmax0 and gamma_half0
+  fixed from round 1 (relative error 2.769 %).
+* Round 3: B_s, delta1..3 fitted on all data with round 2 fixed (relative error 8.707 %).
+
+Rounds 1 and 2 carry no field dependence (delta = 0); B_s is set to the round-3 value, where it has no
+effect, so that every set has all keys.
+"""
+
+from ..materials.parameters import MSRubberParameters
+
+SOURCE = "Wang et al. (2021) Front. Mater. 8:659780, doi:10.3389/fmats.2021.659780, Sec. 2.2"
+
+_B_S = 0.4263  # T, round 3
+
+round1 = MSRubberParameters(
+    mu_e0=3.4587e4, a=0.2071, b=3.4587e4, tau_fmax0=3.2583e2, gamma_half0=2.6820e-2,
+    B_s=_B_S, delta1=0.0, delta2=0.0, delta3=0.0,
+    source=SOURCE + ", round 1 (fractional, zero field)",
+)
+
+round2 = MSRubberParameters(
+    mu_e0=6.7583e4,
+    G=(1.8256e4, 3.1283e4, 6.2925e4),
+    eta=(1.8256e-1, 1.5884e-2, 2.3592e-3),
+    tau_fmax0=3.2583e2, gamma_half0=2.6820e-2,
+    B_s=_B_S, delta1=0.0, delta2=0.0, delta3=0.0,
+    source=SOURCE + ", round 2 (three Maxwell elements, zero field)",
+)
+
+round3 = round2.with_values(
+    B_s=0.4263, delta1=16.2172, delta2=0.6538, delta3=2.0776,
+    source=SOURCE + ", rounds 2 + 3 (three Maxwell elements with field dependence)",
+)
+
+#: relative errors quoted by the paper [%] (definition not given in the paper)
+RELATIVE_ERROR_PERCENT = {"round2": 2.769, "round3": 8.707}
