@@ -69,14 +69,15 @@ def friction_stress(gamma, s, gamma_s, tau_fs, tau_fmax, gamma_half):
     num = tau_fmax - se * tau_fs
     c = gamma_half * (1.0 - se * tau_fs / tau_fmax)
     den = c + se * x
+    if c <= 0.0:
+        # s*tau_fs == tau_fmax: the element already sits at its limit in the direction of motion
+        return tau_fs, 0.0
+    # num / c == tau_fmax / gamma_half identically: every branch starts with the virgin slope
+    slope0 = tau_fmax / gamma_half
     if s == 0.0 or x == 0.0:
-        tangent = num / c if c > 0.0 else 0.0
-        return tau_fs, tangent
-    if den <= 0.0:
-        # only reachable with |tau_fs| == tau_fmax and a zero branch: the stress sits at the limit
-        return se * tau_fmax, 0.0
-    tau = tau_fs + x * num / den
-    return tau, num * c / (den * den)
+        return tau_fs, slope0
+    r = c / den  # in (0, 1] since s*x >= 0
+    return tau_fs + x * num / den, slope0 * r * r
 
 
 @njit(cache=True, nogil=True)
