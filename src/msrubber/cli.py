@@ -145,6 +145,114 @@ def modulus(strain, field, frequency, params, model, method, maxwell_update, as_
         click.echo(text, nl=False)
 
 
+PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, beta = 10
+
+
+@cli.command()
+@click.option("--alpha", type=float, default=4.0, show_default=True,
+              help="Weight of the suspension deflection in z [-] (quarter car only).")
+@click.option("--beta", type=float, default=10.0, show_default=True,
+              help="Weight of the tire deflection in z [-] (quarter car only).")
+@click.option("--measure", default="tire-deflection,body-velocity", show_default=True,
+              help="Measured outputs y, comma-separated, from: suspension-deflection, tire-deflection, "
+                   "body-velocity, wheel-velocity, suspension-velocity (quarter car only).")
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), default=None,
+              help="Design for any plant instead: a JSON file with the matrices A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw "
+                   "as nested lists (missing D matrices are zero).")
+@click.option("--k0", type=FLOATS, default=None,
+              help="Initial stabilising gain, row-major nu x ny, comma-separated. Default: 0 if A is stable, "
+                   "else a minimiser of the closed-loop spectral abscissa.")
+@click.option("--max-iter", type=click.IntRange(0, None), default=100, show_default=True,
+              help="Maximum coordinate-descent (LMI) iterations.")
+@click.option("--no-refine", is_flag=True, help="Skip the nonsmooth refinement on the exact H-infinity norm.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random starts.")
+@click.option("--solver", type=click.Choice(["CLARABEL", "SCS"]), default=None,
+              help="SDP solver (default: Clarabel, then SCS).")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object: gamma, K, stable, lmi_gamma, iterations, ... (and measured, "
+                   "paper_K_norm for the quarter car).")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Figure 8: |T| from road velocity to body acceleration, suspension and tire deflection, open "
+                   "vs closed loop (PNG; quarter car only).")
+@click.option("--csv", "csv_out", type=click.Path(dir_okay=False), default=None,
+              help="Write the frequency responses as CSV (frequency_Hz and one column per output and loop).")
+def hinf(alpha, beta, measure, plant_file, k0, max_iter, no_refine, seed, solver, as_json, plot, csv_out):
+    """H-infinity static output feedback u = K y, by LMI coordinate descent plus nonsmooth refinement.
+
+    The reported gamma is always the exact closed-loop H-infinity norm of the returned K (computed
+    with python-control, independently of the LMIs). Units of K follow the plant: for the quarter car,
+    u [N] and y in [m] or [m/s], so K is in [N/m] and [N s/m].
+    """
+    from .control import LTIPlant, closed_loop_hinf_norm, load_plant, synthesize_sof_hinf
+
+    quarter_car = plant_file is None
+    extra = {}
+    if quarter_car:
+        from .vehicle import hinf_plant_matrices
+
+        names = tuple(m.strip() for m in measure.split(",") if m.strip())
+        plant = LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=names), name="quarter-car")
+    else:
+        if plot:
+            raise click.UsageError("--plot draws the quarter car's Figure 8; use --csv with --plant")
+        plant = load_plant(plant_file)
+    design = synthesize_sof_hinf(plant, K0=None if k0 is None else np.array(k0), max_iter=max_iter,
+                                 refine=not no_refine, seed=seed, solver=solver)
+    if quarter_car:
+        extra["measured"] = list(names)
+        extra["alpha"], extra["beta"] = alpha, beta
+        if len(names) == 2:
+            extra["paper_K_norm"] = closed_loop_hinf_norm(plant, np.array([PAPER_HINF_K])).norm
+    if plot or csv_out:
+        from .control import closed_loop_frequency_response
+
+        f = np.geomspace(0.1, 100.0, 400)
+        open_loop = closed_loop_frequency_response(plant, np.zeros_like(design.K), f)
+        closed = closed_loop_frequency_response(plant, design.K, f)
+        if quarter_car:
+            labels = ["body_acceleration", "suspension_deflection", "tire_deflection"]
+            unweight = np.array([1.0, 1.0 / alpha if alpha else np.nan, 1.0 / beta if beta else np.nan])
+        else:
+            labels = [f"z{i + 1}" for i in range(open_loop.shape[0])]
+            unweight = np.ones(len(labels))
+        cols = {"frequency_Hz": f}
+        for i, lab in enumerate(labels):
+            for j in range(open_loop.shape[1]):
+                suffix = "" if open_loop.shape[1] == 1 else f"_w{j + 1}"
+                cols[f"open_{lab}{suffix}"] = np.abs(open_loop[i, j]) * unweight[i]
+                cols[f"closed_{lab}{suffix}"] = np.abs(closed[i, j]) * unweight[i]
+        if csv_out:
+            from ._io import atomic_write_text
+            from .identification.data import rows_to_csv
+
+            keys = tuple(cols)
+            rows = [{k: cols[k][n] for k in keys} for n in range(f.size)]
+            atomic_write_text(csv_out, rows_to_csv(rows, header_comment="magnitudes |T(j 2 pi f)| from road velocity "
+                                                   "w [m/s]; deflections unweighted", columns=keys))
+        if plot:
+            from .plotting import plot_frequency_responses
+
+            plot_frequency_responses(cols, labels, plot, title=f"gamma = {design.gamma:.4g}, K = {np.round(design.K.ravel(), 1).tolist()}")
+    K_out = design.K.ravel().tolist() if design.K.shape[0] == 1 else design.K.tolist()
+    out = {"gamma": design.gamma, "K": K_out, "stable": design.stable, "lmi_gamma": design.lmi_gamma,
+           "iterations": design.iterations, "lmi_exact_gamma": design.lmi_exact_gamma,
+           "lmi_K": design.lmi_K.ravel().tolist() if design.K.shape[0] == 1 else design.lmi_K.tolist(),
+           "initial_gamma": design.initial_gamma, "refined": design.refined, "gamma_log": design.gamma_log,
+           "peak_frequency_rad_s": design.peak_frequency, "compute_time_s": design.compute_time_s,
+           "solver": design.solver, "notes": design.notes, **extra}
+    if as_json:
+        click.echo(json.dumps(out, indent=2, default=float))
+        return
+    click.echo(f"certified gamma = {design.gamma:.6g} (exact closed-loop H-infinity norm; stable: {design.stable})")
+    click.echo(f"K = {np.array2string(design.K, precision=6)}")
+    click.echo(f"LMI coordinate descent: bound {design.lmi_gamma:.6g} after {design.iterations} iterations "
+               f"(exact norm of its gain {design.lmi_exact_gamma:.6g}); refinement improved: {design.refined}")
+    if "paper_K_norm" in extra:
+        click.echo(f"published K = {list(PAPER_HINF_K)}: exact norm {extra['paper_K_norm']:.6g} (paper reports 8.441)")
+    for note in design.notes:
+        click.echo(f"note: {note}")
+
+
 def main(argv=None) -> None:
     """Entry point of the ``msrubber`` console script."""
     try:
