@@ -145,6 +145,105 @@ def modulus(strain, field, frequency, params, model, method, maxwell_update, as_
         click.echo(text, nl=False)
 
 
+def _inverse_options(b_lower, b_upper, tol, n_grid):
+    from .inverse import InverseOptions
+
+    return InverseOptions(B_lower=b_lower, B_upper=b_upper, tol=tol, n_grid=n_grid)
+
+
+def _inverse_model_options(f):
+    f = click.option("--n-grid", type=int, default=9, show_default=True,
+                     help="Robust method: fields scanned for sign changes.")(f)
+    f = click.option("--tol", type=float, default=1e-6, show_default=True, help="Tolerance on the field [T].")(f)
+    f = click.option("--b-upper", type=float, default=0.83, show_default=True, help="Upper field bound [T].")(f)
+    f = click.option("--b-lower", type=float, default=0.0, show_default=True, help="Lower field bound [T], >= 0.")(f)
+    f = click.option("--params", "params", default=None, metavar="FILE.json|NAME",
+                     help="Material parameters (Maxwell model): a JSON file or a built-in set name. "
+                          "Default: wang2021-round3.")(f)
+    f = click.option("--method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True,
+                     help="bisection: the paper's Eqs. (12)-(18); robust: grid scan + Brent, root nearest the "
+                          "previous field.")(f)
+    return f
+
+
+@cli.command("inverse-check")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random strain and field.")
+@_inverse_model_options
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step [s].")
+@click.option("--duration", type=float, default=2.0, show_default=True, help="Length of the signals [s].")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Figure 6 analogue (closed loop, chosen method) as PNG.")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object: field_rms_error_T, stress_relative_rms_error, fraction_saturated (closed "
+                   "loop, chosen method), and every run under 'runs'.")
+def inverse_check_cmd(seed, method, params, b_lower, b_upper, tol, n_grid, dt, duration, plot, as_json):
+    """The paper's validation of the inverse model (Figure 6), teacher-forced and closed loop.
+
+    A band-limited Gaussian strain (0-25 Hz, RMS 0.03) and field (0-100 Hz, scaled to 0-1.5 T) drive
+    the forward model; the inverse model then recovers the field from the target stress, both from the
+    true history (teacher-forced) and with its own fields driving the history (closed loop).
+    """
+    from .inverse import inverse_check
+    from .materials import MSRubber
+
+    if not (dt > 0 and np.isfinite(dt)):
+        raise click.BadParameter(f"dt = {dt!r} must be > 0 [s]", param_hint="--dt")
+    if not (duration > 2 * dt and np.isfinite(duration)):
+        raise click.BadParameter(f"duration = {duration!r} must exceed two time steps [s]", param_hint="--duration")
+    opts = _inverse_options(b_lower, b_upper, tol, n_grid)
+    rubber = MSRubber(_load_params(params, "maxwell"))
+    check = inverse_check(rubber, seed=seed, dt=dt, duration=duration, options=opts)
+    if plot:
+        from .plotting import plot_inverse_check
+
+        plot_inverse_check(check, plot, method=method)
+    out = check.to_dict(method)
+    if as_json:
+        _emit_json(out)
+        return
+    for mode, runs in out["runs"].items():
+        for m, r in runs.items():
+            click.echo(f"{mode:15s} {m:9s}: field RMS error {r['field_rms_error_T']:.4f} T (true B <= {b_upper} T), "
+                       f"saturated {100 * r['fraction_saturated']:.2f} %, missed reachable "
+                       f"{100 * r['fraction_missed_reachable']:.2f} %, stress error {r['stress_relative_rms_error']:.2e}, "
+                       f"{r['mean_evaluations']:.1f} evaluations/solve")
+
+
+@cli.command("inverse")
+@click.option("--input", "input_file", type=click.Path(dir_okay=False), required=True,
+              help="CSV with columns time_s [s], strain [-], target_stress_Pa [Pa]; the element starts at rest.")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False), required=True,
+              help="Output CSV: the input columns plus field_T, stress_Pa and saturated (0/1).")
+@_inverse_model_options
+def inverse_cmd(input_file, out_file, method, params, b_lower, b_upper, tol, n_grid):
+    """Fields that produce a target stress history; the history is driven by the fields it finds.
+
+    Row k is the step from row k-1 to row k (dt = time_s[k] - time_s[k-1]; for the first row, the
+    step from rest at strain 0 with dt = time_s[1] - time_s[0]).
+    """
+    from ._io import atomic_write_text
+    from .identification.data import read_csv_columns, rows_to_csv
+    from .inverse import inverse_along_path
+    from .materials import MSRubber
+
+    opts = _inverse_options(b_lower, b_upper, tol, n_grid)
+    rubber = MSRubber(_load_params(params, "maxwell"))
+    cols = read_csv_columns(input_file, ("time_s", "strain", "target_stress_Pa"))
+    t = cols["time_s"]
+    if t.size < 2:
+        raise click.UsageError(f"{input_file}: need at least two rows")
+    dts = np.diff(t, prepend=t[0] - (t[1] - t[0]))
+    if np.any(dts <= 0):
+        k = int(np.argmax(dts <= 0))
+        raise click.UsageError(f"{input_file}: time_s must increase strictly (row {k + 1}: {t[k]!r} s)")
+    B, s, sat, _ = inverse_along_path(rubber, cols["strain"], cols["target_stress_Pa"], dts, method=method,
+                                      options=opts)
+    rows = [{"time_s": t[k], "strain": cols["strain"][k], "target_stress_Pa": cols["target_stress_Pa"][k],
+             "field_T": B[k], "stress_Pa": s[k], "saturated": int(sat[k])} for k in range(t.size)]
+    atomic_write_text(out_file, rows_to_csv(rows, columns=("time_s", "strain", "target_stress_Pa", "field_T", "stress_Pa", "saturated")))
+    click.echo(f"{t.size} steps: {int(sat.sum())} saturated ({100 * sat.mean():.2f} %); wrote {out_file}", err=True)
+
+
 PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, beta = 10
 
 

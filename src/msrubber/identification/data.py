@@ -20,7 +20,7 @@ import numpy as np
 
 from ..exceptions import DataError
 
-__all__ = ["MODULUS_COLUMNS", "ModulusData", "read_modulus_csv", "rows_to_csv"]
+__all__ = ["MODULUS_COLUMNS", "ModulusData", "read_csv_columns", "read_modulus_csv", "rows_to_csv"]
 
 MODULUS_COLUMNS = ("strain_amplitude", "field_T", "frequency_Hz", "modulus_Pa", "loss_factor")
 
@@ -64,15 +64,15 @@ def rows_to_csv(rows: Iterable[Mapping[str, float]], header_comment: str | None 
     return buf.getvalue()
 
 
-def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:
-    """Read and validate a rheometer CSV file.
+def read_csv_columns(path: str | os.PathLike[str], columns: tuple[str, ...], positive: tuple[str, ...] = (),
+                     nonnegative: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Read the named numeric columns of a CSV file (``#`` comments and extra columns allowed).
 
     Raises
     ------
     DataError
-        For a missing file, an empty file, a missing column, a non-numeric or non-finite cell, a
-        non-positive modulus or frequency or strain amplitude, a negative field or loss factor. The
-        message names the file, the line and the column.
+        For a missing or empty file, a missing column, a missing, non-numeric or non-finite cell, or a
+        value that breaks ``positive``/``nonnegative``; the message names the file, the line and the column.
     """
     p = Path(path)
     try:
@@ -84,16 +84,16 @@ def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:
         raise DataError(f"{p}: the file is empty (no header and no data)")
     header_line, header = lines[0]
     names = [h.strip() for h in next(csv.reader([header]))]
-    missing = [c for c in MODULUS_COLUMNS if c not in names]
+    missing = [c for c in columns if c not in names]
     if missing:
         raise DataError(f"{p}, line {header_line}: missing column(s) {', '.join(missing)} (header is {', '.join(names)})")
-    idx = {c: names.index(c) for c in MODULUS_COLUMNS}
+    idx = {c: names.index(c) for c in columns}
     if len(lines) == 1:
         raise DataError(f"{p}: no data rows after the header on line {header_line}")
-    cols: dict[str, list[float]] = {c: [] for c in MODULUS_COLUMNS}
+    cols: dict[str, list[float]] = {c: [] for c in columns}
     for lineno, line in lines[1:]:
         cells = next(csv.reader([line]))
-        for c in MODULUS_COLUMNS:
+        for c in columns:
             if idx[c] >= len(cells):
                 raise DataError(f"{p}, line {lineno}, column {c}: missing cell")
             raw = cells[idx[c]].strip()
@@ -103,13 +103,27 @@ def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:
                 raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not a number") from None
             if not math.isfinite(v):
                 raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not finite")
-            if c in ("modulus_Pa", "frequency_Hz", "strain_amplitude") and v <= 0:
+            if c in positive and v <= 0:
                 raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be > 0")
-            if c in ("field_T", "loss_factor") and v < 0:
+            if c in nonnegative and v < 0:
                 raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be >= 0")
             cols[c].append(v)
+    return {c: np.array(v) for c, v in cols.items()}
+
+
+def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:
+    """Read and validate a rheometer CSV file (schema in the module docstring).
+
+    Raises
+    ------
+    DataError
+        For a missing file, an empty file, a missing column, a non-numeric or non-finite cell, a
+        non-positive modulus or frequency or strain amplitude, a negative field or loss factor. The
+        message names the file, the line and the column.
+    """
+    cols = read_csv_columns(path, MODULUS_COLUMNS, positive=("modulus_Pa", "frequency_Hz", "strain_amplitude"),
+                            nonnegative=("field_T", "loss_factor"))
     return ModulusData(
-        strain_amplitude=np.array(cols["strain_amplitude"]), field=np.array(cols["field_T"]),
-        frequency=np.array(cols["frequency_Hz"]), magnitude=np.array(cols["modulus_Pa"]),
-        loss_factor=np.array(cols["loss_factor"]), source=str(p),
+        strain_amplitude=cols["strain_amplitude"], field=cols["field_T"], frequency=cols["frequency_Hz"],
+        magnitude=cols["modulus_Pa"], loss_factor=cols["loss_factor"], source=str(path),
     )

@@ -36,6 +36,7 @@ __all__ = [
     "step_into",
     "step_batch",
     "simulate_path",
+    "simulate_states",
     "friction_elastic_step_into",
     "gl_weights",
     "gl_history_sum",
@@ -156,6 +157,22 @@ def friction_elastic_step_into(state, gamma, B, p, out):
     return mu_e * gamma + tau_f, mu_e + dtau
 
 
+@njit(cache=True, nogil=True, inline="always")
+def maxwell_element(tau_prev, dg, decay, gain):
+    """Eq. (6) (see docs/interpretations.md M2): one Maxwell element's stress after a strain step [Pa]."""
+    return decay * tau_prev + gain * dg
+
+
+@njit(cache=True, nogil=True)
+def maxwell_stress(state, gamma, decay, gain):
+    """Total stress of the Maxwell elements after a step to ``gamma`` (independent of the field) [Pa]."""
+    dg = gamma - state[0]
+    acc = 0.0
+    for i in range(decay.shape[0]):
+        acc += maxwell_element(state[5 + i], dg, decay[i], gain[i])
+    return acc
+
+
 @njit(cache=True, nogil=True)
 def step_coeffs_into(state, gamma, B, p, decay, gain, out):
     """One step of the Maxwell model with precomputed coefficients (see :func:`step_into`)."""
@@ -163,7 +180,7 @@ def step_coeffs_into(state, gamma, B, p, decay, gain, out):
     dg = gamma - state[0]
     n = decay.shape[0]
     for i in range(n):
-        t = decay[i] * state[5 + i] + gain[i] * dg
+        t = maxwell_element(state[5 + i], dg, decay[i], gain[i])
         out[5 + i] = t
         stress += t
         tangent += gain[i]
@@ -275,3 +292,18 @@ def simulate_fractional_path(gammas, Bs, dt, p, a, b, memory, state0):
         stress[k] = s_fe + ve
         cur, nxt = nxt, cur
     return stress, cur
+
+
+@njit(cache=True, nogil=True)
+def simulate_states(gammas, Bs, dt, p, G, eta, exact, state0):
+    """Like :func:`simulate_path`, but also returns every committed state: ``states[k]`` is the state
+    *before* step k (``states[0] = state0``, ``states[n]`` the final one)."""
+    n = gammas.shape[0]
+    decay, gain = maxwell_coefficients(G, eta, dt, exact)
+    states = np.empty((n + 1, state0.shape[0]))
+    states[0] = state0
+    stress = np.empty(n)
+    for k in range(n):
+        s, _ = step_coeffs_into(states[k], gammas[k], Bs[k], p, decay, gain, states[k + 1])
+        stress[k] = s
+    return stress, states

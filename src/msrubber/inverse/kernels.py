@@ -1,0 +1,287 @@
+"""Compiled kernels of the inverse model: the field B in [B_lo, B_hi] whose stress matches a target.
+
+Every evaluation is a trial step of the material kernels (the field-independent Maxwell stress once per
+solve, :func:`~msrubber.materials.kernels.maxwell_stress`, plus
+:func:`~msrubber.materials.kernels.friction_elastic_step_into` per field) written into a scratch
+buffer, so the committed state is never touched.
+
+Return convention of the solvers: ``(B, stress, saturated, evaluations)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..materials.kernels import friction_elastic_step_into, maxwell_coefficients, maxwell_stress, step_coeffs_into
+
+__all__ = ["bisection_field", "robust_field", "solve_batch", "closed_loop_path", "count_sign_changes"]
+
+
+@njit(cache=True, nogil=True)
+def _g(state, gamma, target, B, p, ve, scratch):
+    """Eq. (12): g(B) = tau_needed - f(gamma, B); ``ve`` is the (field-independent) Maxwell stress."""
+    s, _ = friction_elastic_step_into(state, gamma, B, p, scratch)
+    return target - ve - s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _is_root(gv, target):
+    """A residual at rounding level counts as an exact match (1e-9 of the target, at least 1e-9 Pa)."""
+    return abs(gv) <= 1e-9 * max(1.0, abs(target))
+
+
+@njit(cache=True, nogil=True)
+def bisection_field(state, gamma, target, B_lo, B_hi, tol, p, ve, scratch):
+    """The paper's bisection, Eqs. (12)-(18).
+
+    If ``g(B_lo) g(B_hi) > 0`` (Eq. 13) the bound whose stress is closest to the target is returned and
+    the result is flagged saturated. Otherwise the bracket is halved until it is narrower than ``tol``
+    [T]; of its two ends, the one with the smaller residual is returned (the paper returns B_upper; both
+    lie within ``tol`` of the root).
+    """
+    g_lo = _g(state, gamma, target, B_lo, p, ve, scratch)
+    g_hi = _g(state, gamma, target, B_hi, p, ve, scratch)
+    n = 2
+    if _is_root(g_lo, target):
+        return B_lo, target - g_lo, False, n
+    if _is_root(g_hi, target):
+        return B_hi, target - g_hi, False, n
+    if g_lo * g_hi > 0.0:
+        if abs(g_lo) <= abs(g_hi):
+            return B_lo, target - g_lo, True, n
+        return B_hi, target - g_hi, True, n
+    lo, hi = B_lo, B_hi
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        g_mid = _g(state, gamma, target, mid, p, ve, scratch)
+        n += 1
+        if g_mid == 0.0:
+            return mid, target, False, n
+        if g_lo * g_mid < 0.0:
+            hi, g_hi = mid, g_mid
+        else:
+            lo, g_lo = mid, g_mid
+    if abs(g_lo) <= abs(g_hi):
+        return lo, target - g_lo, False, n
+    return hi, target - g_hi, False, n
+
+
+@njit(cache=True, nogil=True)
+def _brent(state, gamma, target, a, b, fa, fb, tol, p, ve, scratch):
+    """Brent's bracketed root finder (Brent 1973, 'zeroin') on g over [a, b] with fa*fb < 0.
+
+    Written here because the root finders of SciPy cannot be called from compiled code.
+    Returns ``(root, g(root), evaluations)``.
+    """
+    n = 0
+    c, fc = a, fa
+    d = e = b - a
+    for _ in range(100):
+        if fb * fc > 0.0:
+            c, fc = a, fa
+            d = e = b - a
+        if abs(fc) < abs(fb):
+            a, b, c = b, c, b
+            fa, fb, fc = fb, fc, fb
+        tol1 = 2.0 * 2.2e-16 * abs(b) + 0.5 * tol
+        xm = 0.5 * (c - b)
+        if abs(xm) <= tol1 or fb == 0.0:
+            return b, fb, n
+        if abs(e) >= tol1 and abs(fa) > abs(fb):
+            s = fb / fa
+            if a == c:
+                pp = 2.0 * xm * s
+                q = 1.0 - s
+            else:
+                q = fa / fc
+                r = fb / fc
+                pp = s * (2.0 * xm * q * (q - r) - (b - a) * (r - 1.0))
+                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
+            if pp > 0.0:
+                q = -q
+            pp = abs(pp)
+            if 2.0 * pp < min(3.0 * xm * q - abs(tol1 * q), abs(e * q)):
+                e = d
+                d = pp / q
+            else:
+                d = xm
+                e = d
+        else:
+            d = xm
+            e = d
+        a, fa = b, fb
+        if abs(d) > tol1:
+            b += d
+        else:
+            b += tol1 if xm > 0 else -tol1
+        fb = _g(state, gamma, target, b, p, ve, scratch)
+        n += 1
+    return b, fb, n
+
+
+@njit(cache=True, nogil=True)
+def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, scratch):
+    """Every sign change of g on a uniform grid of ``n_grid`` fields, then Brent on one bracket.
+
+    Rule among several roots: the bracket nearest to ``B_prev`` (the previous field), for a smooth
+    field command; ``B_prev < 0`` means no preference (the lowest field wins). If the grid shows no sign
+    change, the grid point with the smallest ``|g|`` is refined by golden-section search over its
+    neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``). If that search meets a sign change (two
+    roots inside one grid cell), Brent refines it; otherwise the target is unreachable and the field
+    of the closest stress is returned, flagged saturated.
+    """
+    m = n_grid if n_grid >= 2 else 2
+    h = (B_hi - B_lo) / (m - 1)
+    best_dist = math.inf
+    best_i = -1
+    g_prev = 0.0
+    min_abs = math.inf
+    min_i = 0
+    gs = np.empty(m)
+    for i in range(m):
+        B = B_lo + i * h if i < m - 1 else B_hi
+        gi = _g(state, gamma, target, B, p, ve, scratch)
+        gs[i] = gi
+        if _is_root(gi, target):
+            return B, target - gi, False, i + 1
+        if abs(gi) < min_abs:
+            min_abs = abs(gi)
+            min_i = i
+        if i > 0 and g_prev * gi < 0.0:
+            a = B - h
+            if B_prev < 0.0:
+                dist = a
+            elif B_prev < a:
+                dist = a - B_prev
+            elif B_prev > B:
+                dist = B_prev - B
+            else:
+                dist = 0.0
+            if dist < best_dist:
+                best_dist = dist
+                best_i = i
+        g_prev = gi
+    n = m
+    if best_i >= 0:
+        b = B_lo + best_i * h if best_i < m - 1 else B_hi
+        a = B_lo + (best_i - 1) * h
+        root, groot, k = _brent(state, gamma, target, a, b, gs[best_i - 1], gs[best_i], tol, p, ve, scratch)
+        return root, target - groot, False, n + k
+    # unreachable on the grid: golden-section on |g| around the best grid point
+    lo = B_lo + max(min_i - 1, 0) * h
+    hi = min(B_lo + (min_i + 1) * h, B_hi)
+    best_B = B_lo + min_i * h if min_i < m - 1 else B_hi
+    best_abs = min_abs
+    # a pair of roots inside one grid cell shows up as a sign change during this search: then Brent
+    invphi = 0.6180339887498949
+    g_ref = gs[min_i]
+    B_ref = best_B
+    gtol = max(tol, 1e-4 * (B_hi - B_lo))
+    x1 = hi - invphi * (hi - lo)
+    x2 = lo + invphi * (hi - lo)
+    s1 = _g(state, gamma, target, x1, p, ve, scratch)
+    s2 = _g(state, gamma, target, x2, p, ve, scratch)
+    n += 2
+    while True:
+        for x, sx in ((x1, s1), (x2, s2)):
+            if sx * g_ref < 0.0:
+                a, b, fa, fb = (B_ref, x, g_ref, sx) if B_ref < x else (x, B_ref, sx, g_ref)
+                root, groot, k = _brent(state, gamma, target, a, b, fa, fb, tol, p, ve, scratch)
+                return root, target - groot, False, n + k
+        if hi - lo <= gtol:
+            break
+        if abs(s1) <= abs(s2):
+            hi, x2, s2 = x2, x1, s1
+            x1 = hi - invphi * (hi - lo)
+            s1 = _g(state, gamma, target, x1, p, ve, scratch)
+        else:
+            lo, x1, s1 = x1, x2, s2
+            x2 = lo + invphi * (hi - lo)
+            s2 = _g(state, gamma, target, x2, p, ve, scratch)
+        n += 1
+    f1, f2 = abs(s1), abs(s2)
+    for x, f in ((x1, f1), (x2, f2)):
+        if f < best_abs:
+            best_abs = f
+            best_B = x
+    g_best = _g(state, gamma, target, best_B, p, ve, scratch)
+    return best_B, target - g_best, not _is_root(g_best, target), n + 1
+
+
+@njit(cache=True, nogil=True)
+def solve_into(method, state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, decay, gain, scratch):
+    """Dispatch: ``method`` 0 = bisection, 1 = robust. ``scratch`` needs 5 entries."""
+    ve = maxwell_stress(state, gamma, decay, gain)
+    if method == 0:
+        return bisection_field(state, gamma, target, B_lo, B_hi, tol, p, ve, scratch)
+    return robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, scratch)
+
+
+@njit(cache=True, nogil=True)
+def solve_batch(method, states, gammas, targets, B_lo, B_hi, tol, n_grid, B_prevs, dt, p, G, eta, exact,
+                out_B, out_stress, out_sat, out_evals):
+    """Independent inverse solves over the rows of ``states`` (states are not modified)."""
+    decay, gain = maxwell_coefficients(G, eta, dt, exact)
+    scratch = np.empty(states.shape[1])
+    for k in range(states.shape[0]):
+        B, s, sat, n = solve_into(method, states[k], gammas[k], targets[k], B_lo, B_hi, tol, n_grid, B_prevs[k],
+                                  p, decay, gain, scratch)
+        out_B[k] = B
+        out_stress[k] = s
+        out_sat[k] = sat
+        out_evals[k] = n
+
+
+@njit(cache=True, nogil=True)
+def closed_loop_path(method, gammas, targets, dts, B_lo, B_hi, tol, n_grid, p, G, eta, exact, state0):
+    """Inverse model along a strain history whose state is driven by the fields it finds.
+
+    ``dts[k]`` is the step that ends at ``gammas[k]``. Returns arrays (B, stress, saturated, evaluations).
+    """
+    n = gammas.shape[0]
+    out_B = np.empty(n)
+    out_s = np.empty(n)
+    out_sat = np.zeros(n, dtype=np.bool_)
+    out_n = np.empty(n, dtype=np.int64)
+    cur = state0.copy()
+    nxt = np.empty_like(state0)
+    scratch = np.empty_like(state0)
+    B_prev = -1.0
+    dt_c = -1.0
+    decay = np.empty(G.shape[0])
+    gain = np.empty(G.shape[0])
+    for k in range(n):
+        if dts[k] != dt_c:
+            decay, gain = maxwell_coefficients(G, eta, dts[k], exact)
+            dt_c = dts[k]
+        B, s, sat, ev = solve_into(method, cur, gammas[k], targets[k], B_lo, B_hi, tol, n_grid, B_prev, p, decay,
+                                   gain, scratch)
+        s2, _ = step_coeffs_into(cur, gammas[k], B, p, decay, gain, nxt)
+        out_B[k] = B
+        out_s[k] = s2
+        out_sat[k] = sat
+        out_n[k] = ev
+        B_prev = B
+        cur, nxt = nxt, cur
+    return out_B, out_s, out_sat, out_n
+
+
+@njit(cache=True, nogil=True)
+def count_sign_changes(state, gamma, target, B_lo, B_hi, n, p, decay, gain, scratch):
+    """Sign changes of g on a dense grid of ``n`` fields, and the smallest |g| seen (for reachability)."""
+    ve = maxwell_stress(state, gamma, decay, gain)
+    count = 0
+    g_prev = 0.0
+    min_abs = math.inf
+    for i in range(n):
+        B = B_lo + (B_hi - B_lo) * i / (n - 1)
+        gi = _g(state, gamma, target, B, p, ve, scratch)
+        if abs(gi) < min_abs:
+            min_abs = abs(gi)
+        if i > 0 and g_prev * gi < 0.0:
+            count += 1
+        g_prev = gi
+    return count, min_abs
