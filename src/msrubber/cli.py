@@ -145,6 +145,94 @@ def modulus(strain, field, frequency, params, model, method, maxwell_update, as_
         click.echo(text, nl=False)
 
 
+def _data_path(data: str):
+    from .identification import SHIPPED_DATA, shipped_data_path
+
+    return shipped_data_path() if data == SHIPPED_DATA else data
+
+
+@cli.command("synth-data")
+@click.option("--params", "params", default="wang2021-round3", show_default=True, metavar="FILE.json|NAME",
+              help="Parameters that generate the data (a JSON file or a built-in set name).")
+@click.option("--model", type=click.Choice(["maxwell", "fractional"]), default="maxwell", show_default=True,
+              help="Viscoelastic branch of the generating model.")
+@click.option("--noise", type=float, default=0.02, show_default=True,
+              help="Relative standard deviation of the Gaussian noise on |G*| and on the loss factor [-].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option("--strain", type=FLOATS, default=None, help="Strain amplitudes [-] (default: the paper's 0.01,0.02,0.05).")
+@click.option("--field", type=FLOATS, default=None, help="Fields [T] (default: the paper's six, 0 to 0.83).")
+@click.option("--frequency", type=FLOATS, default=None, help="Frequencies [Hz] (default: the paper's eleven, 1 to 80).")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Output CSV (docs/data-format.md).")
+def synth_data(params, model, noise, seed, strain, field, frequency, out):
+    """Synthetic rheometer data from any parameters, with seeded noise, to test identifiability."""
+    from ._io import atomic_write_text
+    from .identification import PAPER_GRID, rows_to_csv, synthesize_modulus_data
+
+    p = _load_params(params, model)
+    strains, fields, freqs = strain or PAPER_GRID[0], field or PAPER_GRID[1], frequency or PAPER_GRID[2]
+    data, header = synthesize_modulus_data(p, strains, fields, freqs, noise=noise, seed=seed, viscoelastic=model)
+    rows = [{"strain_amplitude": a, "field_T": b, "frequency_Hz": c, "modulus_Pa": d, "loss_factor": e}
+            for a, b, c, d, e in zip(data.strain_amplitude, data.field, data.frequency, data.magnitude, data.loss_factor)]
+    atomic_write_text(out, rows_to_csv(rows, header_comment=header + f"\nmsrubber synth-data --params {params} "
+                                       f"--model {model} --noise {noise} --seed {seed}"))
+    click.echo(f"wrote {len(rows)} synthetic points to {out}", err=True)
+
+
+@cli.command()
+@click.argument("data", metavar="DATA.csv")
+@click.option("--out", type=click.Path(dir_okay=False), required=True,
+              help="Parameters JSON to write (only if the fit succeeds; never half-written).")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
+              help="Folder for figures in the manner of the paper's Figs. 2-5 (PNG).")
+@click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write the fit report (Markdown).")
+@click.option("--n-maxwell", default="3", show_default=True,
+              help="Number of Maxwell elements, or 'auto' (BIC over 1..5).")
+@click.option("--starts", type=click.IntRange(1, None), default=8, show_default=True, help="Starts per round.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random starts.")
+@click.option("--weighting", type=click.Choice(["absolute", "relative"]), default="absolute", show_default=True,
+              help="absolute: Eq. (4) as printed; relative: residuals divided by |G*_mea|.")
+@click.option("--no-joint", is_flag=True, help="Stop after the paper's three rounds (no joint refinement).")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object: parameters, standard_errors, relative_error_percent (round1, round2, round3, "
+                   "joint), ci95, warnings, ...")
+def fit(data, out, plot_dir, report, n_maxwell, starts, seed, weighting, no_joint, as_json):
+    """Identify the MS-rubber model from rheometer data (|G*| and loss factor over strain amplitude,
+    field and frequency; columns in docs/data-format.md). DATA may be 'wang2021-synthetic', the shipped
+    synthetic set.
+    """
+    import warnings as _warnings
+
+    from ._io import atomic_write_text
+    from .identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv
+
+    nmx = n_maxwell if n_maxwell == "auto" else _positive_int(n_maxwell, "--n-maxwell")
+    d = read_modulus_csv(_data_path(data))
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore", IdentifiabilityWarning)
+        res = fit_msrubber_least_squares(d, nmx, starts=starts, seed=seed, weighting=weighting, joint=not no_joint)
+    for w in res.warnings:
+        click.echo(f"msrubber: warning: {w}", err=True)
+    atomic_write_text(out, json.dumps({k: v for k, v in res.parameters.to_dict().items()}, indent=2) + "\n")
+    if report:
+        atomic_write_text(report, res.report_markdown())
+    if plot_dir:
+        res.plot(plot_dir)
+    if as_json:
+        _emit_json(res.to_dict())
+        return
+    click.echo(res.report_markdown(), nl=False)
+
+
+def _positive_int(value: str, name: str) -> int:
+    try:
+        v = int(value)
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not an integer or 'auto'", param_hint=name) from None
+    if v < 1:
+        raise click.BadParameter(f"{v} must be >= 1", param_hint=name)
+    return v
+
+
 def _inverse_options(b_lower, b_upper, tol, n_grid):
     from .inverse import InverseOptions
 

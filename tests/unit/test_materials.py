@@ -207,7 +207,7 @@ def test_field_drop_slip_rule():
 
 # ----------------------------------------------------------------------------------- describing function
 def test_describing_function_quadrature_converged():
-    g0 = np.array([0.001, 0.01, 0.05, 0.3])
+    g0 = np.array([1e-4, 0.001, 0.01, 0.05, 0.3, 3.0])
     G48 = friction_describing_function(g0, 300.0, 0.02)
     th = np.linspace(-np.pi / 2, np.pi / 2, 200001)
     T = steady_loop_peak(g0, 300.0, 0.02)

@@ -14,9 +14,10 @@ import numpy as np
 
 __all__ = ["steady_loop_peak", "friction_describing_function", "loop_energy"]
 
-# Gauss-Legendre nodes on [-1, 1]; the integrands are smooth on each half cycle, so 48 nodes give
-# close to machine precision (checked against a 400-node rule in the tests).
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(48)
+# Gauss-Legendre nodes on [-1, 1]; the integrands are analytic on each half cycle, so the rule converges
+# exponentially: 32 nodes agree with a 200001-point trapezoid rule to 1e-9 for gamma0/gamma_half from
+# 0.005 to 150 (tested).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
 
 
 def steady_loop_peak(gamma0, tau_fmax, gamma_half):

@@ -389,8 +389,11 @@ class MSRubber:
         """
         g0, B, f = _check_grid(strain_amplitude, field, frequency)
         if method == "frequency":
-            mu_e, tau_fmax, gamma_half = field_dependent_parameters(self.parameters, B)
-            G = mu_e + self.viscoelastic_modulus(f) + friction_describing_function(g0, tau_fmax, gamma_half)
+            # the friction term depends on (amplitude, field) only: evaluate it once per distinct pair
+            keys, inv = np.unique((g0 + 1j * B).ravel(), return_inverse=True)
+            mu_e, tau_fmax, gamma_half = field_dependent_parameters(self.parameters, keys.imag)
+            fric = (mu_e + friction_describing_function(keys.real, tau_fmax, gamma_half))[inv.ravel()].reshape(g0.shape)
+            G = fric + self.viscoelastic_modulus(f)
         elif method == "time":
             if steps_per_cycle is None:
                 steps_per_cycle = 400 if self.viscoelastic == "maxwell" else 800
