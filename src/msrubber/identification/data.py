@@ -18,6 +18,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
+from .._io import read_csv_columns
 from ..exceptions import DataError
 
 __all__ = ["MODULUS_COLUMNS", "ModulusData", "read_csv_columns", "read_modulus_csv", "rows_to_csv"]
@@ -62,53 +63,6 @@ def rows_to_csv(rows: Iterable[Mapping[str, float]], header_comment: str | None 
     for r in rows:
         w.writerow([_fmt(r[c]) for c in columns])
     return buf.getvalue()
-
-
-def read_csv_columns(path: str | os.PathLike[str], columns: tuple[str, ...], positive: tuple[str, ...] = (),
-                     nonnegative: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
-    """Read the named numeric columns of a CSV file (``#`` comments and extra columns allowed).
-
-    Raises
-    ------
-    DataError
-        For a missing or empty file, a missing column, a missing, non-numeric or non-finite cell, or a
-        value that breaks ``positive``/``nonnegative``; the message names the file, the line and the column.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise DataError(f"cannot read data file {str(p)!r}: {exc.strerror}") from None
-    lines = [(i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
-    if not lines:
-        raise DataError(f"{p}: the file is empty (no header and no data)")
-    header_line, header = lines[0]
-    names = [h.strip() for h in next(csv.reader([header]))]
-    missing = [c for c in columns if c not in names]
-    if missing:
-        raise DataError(f"{p}, line {header_line}: missing column(s) {', '.join(missing)} (header is {', '.join(names)})")
-    idx = {c: names.index(c) for c in columns}
-    if len(lines) == 1:
-        raise DataError(f"{p}: no data rows after the header on line {header_line}")
-    cols: dict[str, list[float]] = {c: [] for c in columns}
-    for lineno, line in lines[1:]:
-        cells = next(csv.reader([line]))
-        for c in columns:
-            if idx[c] >= len(cells):
-                raise DataError(f"{p}, line {lineno}, column {c}: missing cell")
-            raw = cells[idx[c]].strip()
-            try:
-                v = float(raw)
-            except ValueError:
-                raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not a number") from None
-            if not math.isfinite(v):
-                raise DataError(f"{p}, line {lineno}, column {c}: {raw!r} is not finite")
-            if c in positive and v <= 0:
-                raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be > 0")
-            if c in nonnegative and v < 0:
-                raise DataError(f"{p}, line {lineno}, column {c}: {v!r} must be >= 0")
-            cols[c].append(v)
-    return {c: np.array(v) for c, v in cols.items()}
 
 
 def read_modulus_csv(path: str | os.PathLike[str]) -> ModulusData:

@@ -128,28 +128,31 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
 
     Rule among several roots: the bracket nearest to ``B_prev`` (the previous field), for a smooth
     field command; ``B_prev < 0`` means no preference (the lowest field wins). If the grid shows no sign
-    change, the grid point with the smallest ``|g|`` is refined by golden-section search over its
-    neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``). If that search meets a sign change (two
-    roots inside one grid cell), Brent refines it; otherwise the target is unreachable and the field
-    of the closest stress is returned, flagged saturated.
+    change and the smallest ``|g|`` is at a bound, that bound is returned, flagged saturated (as in
+    Eq. 13). If it is at an interior grid point, it is refined by golden-section search over the
+    neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``): a sign change met on the way (two roots
+    inside one grid cell) is refined by Brent; otherwise the field of the closest stress is returned,
+    flagged saturated.
     """
     m = n_grid if n_grid >= 2 else 2
     h = (B_hi - B_lo) / (m - 1)
     best_dist = math.inf
     best_i = -1
+    g_a = 0.0  # g at the two ends of the chosen bracket
+    g_b = 0.0
     g_prev = 0.0
     min_abs = math.inf
     min_i = 0
-    gs = np.empty(m)
+    g_min = 0.0
     for i in range(m):
         B = B_lo + i * h if i < m - 1 else B_hi
         gi = _g(state, gamma, target, B, p, ve, scratch)
-        gs[i] = gi
         if _is_root(gi, target):
             return B, target - gi, False, i + 1
         if abs(gi) < min_abs:
             min_abs = abs(gi)
             min_i = i
+            g_min = gi
         if i > 0 and g_prev * gi < 0.0:
             a = B - h
             if B_prev < 0.0:
@@ -163,21 +166,26 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
             if dist < best_dist:
                 best_dist = dist
                 best_i = i
+                g_a = g_prev
+                g_b = gi
         g_prev = gi
     n = m
     if best_i >= 0:
         b = B_lo + best_i * h if best_i < m - 1 else B_hi
         a = B_lo + (best_i - 1) * h
-        root, groot, k = _brent(state, gamma, target, a, b, gs[best_i - 1], gs[best_i], tol, p, ve, scratch)
+        root, groot, k = _brent(state, gamma, target, a, b, g_a, g_b, tol, p, ve, scratch)
         return root, target - groot, False, n + k
-    # unreachable on the grid: golden-section on |g| around the best grid point
+    if min_i == 0 or min_i == m - 1:
+        # the closest grid stress is at a bound: saturate there, as the bisection does (Eq. 13)
+        return (B_lo if min_i == 0 else B_hi), target - g_min, True, n
+    # unreachable on the grid: golden-section on |g| around the best (interior) grid point
     lo = B_lo + max(min_i - 1, 0) * h
     hi = min(B_lo + (min_i + 1) * h, B_hi)
     best_B = B_lo + min_i * h if min_i < m - 1 else B_hi
     best_abs = min_abs
     # a pair of roots inside one grid cell shows up as a sign change during this search: then Brent
     invphi = 0.6180339887498949
-    g_ref = gs[min_i]
+    g_ref = g_min
     B_ref = best_B
     gtol = max(tol, 1e-4 * (B_hi - B_lo))
     x1 = hi - invphi * (hi - lo)

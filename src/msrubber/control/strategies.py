@@ -1,0 +1,119 @@
+"""Control strategies of Wang et al. (2021), Sec. 4, on one interface.
+
+A strategy tells the simulation kernel how to choose the field (semi-active) or the force (active)
+at each step. Every strategy has a ``name`` (the CLI name) and ``kernel_spec()``, which returns the
+kernel code, the parameter vector and the gain row over the extended state
+``[z_s - z_t, z_t - z_g, dz_s/dt, dz_t/dt]``. Strategies take plain numbers and matrices, not a car.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..exceptions import ParameterError
+
+__all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
+           "gain_row"]
+
+#: measured outputs by name -> row over the extended state (same names as the quarter-car plant)
+MEASUREMENT_ROWS = {
+    "suspension-deflection": (1.0, 0.0, 0.0, 0.0),
+    "tire-deflection": (0.0, 1.0, 0.0, 0.0),
+    "body-velocity": (0.0, 0.0, 1.0, 0.0),
+    "wheel-velocity": (0.0, 0.0, 0.0, 1.0),
+    "suspension-velocity": (0.0, 0.0, 1.0, -1.0),
+}
+
+
+def gain_row(K, measure) -> np.ndarray:
+    """``K C`` as a row over the extended state, for a single-input gain ``K`` (ny) on ``measure``."""
+    K = np.asarray(K, dtype=float).ravel()
+    if len(measure) != K.size:
+        raise ParameterError(f"gain has {K.size} entries but {len(measure)} measured outputs are named")
+    rows = []
+    for m in measure:
+        if m not in MEASUREMENT_ROWS:
+            raise ParameterError(f"unknown measured output {m!r}; choose from {', '.join(MEASUREMENT_ROWS)}")
+        rows.append(MEASUREMENT_ROWS[m])
+    return K @ np.array(rows)
+
+
+class Strategy:
+    """Base class: ``name`` and ``kernel_spec(B_range)``."""
+
+    name: str = ""
+    uses_rubber: bool = True
+
+    def kernel_spec(self, B_lower: float, B_upper: float):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class ConstantField(Strategy):
+    """Passive MS rubber at a fixed field: passive-on (B_upper) or passive-off (0 T)."""
+
+    field_T: float
+    name: str = "passive"
+
+    def kernel_spec(self, B_lower, B_upper):
+        return 0, np.array([self.field_T, 0, B_lower, B_upper, 0, 0, 0.0]), np.zeros(4)
+
+
+@dataclass(frozen=True)
+class SkyhookOnOff(Strategy):
+    """Eq. (31): B = B_on if dz_s/dt (z_s - z_t) > 0, else B_lower."""
+
+    B_on: float | None = None
+    name: str = "skyhook"
+
+    def kernel_spec(self, B_lower, B_upper):
+        on = B_upper if self.B_on is None else self.B_on
+        return 1, np.array([0.0, on, B_lower, B_upper, 0, 0, 0.0]), np.zeros(4)
+
+
+@dataclass(frozen=True)
+class SemiActiveForce(Strategy):
+    """H-infinity semi-active (Fig. 9): u = K y, desired rubber force through the inverse model.
+
+    Parameters
+    ----------
+    K : array_like
+        Gain on the measured outputs [N per unit of y].
+    measure : tuple of str
+        Names of the measured outputs (see :data:`MEASUREMENT_ROWS`).
+    force_mode : {"linear+u", "u"}
+        What the rubber must supply: the linearised share ``k_lin (z_s - z_t)`` plus u (the design
+        model's suspension force beyond the parallel spring; default), or u alone (docs S3).
+    k_lin : float
+        Linearised rubber stiffness of the design model [N/m] (Eq. 30: 10100 - 2100 = 8000 N/m).
+    """
+
+    K: tuple
+    measure: tuple = ("tire-deflection", "body-velocity")
+    force_mode: str = "linear+u"
+    k_lin: float = 8000.0
+    name: str = "hinf"
+
+    def __post_init__(self):
+        if self.force_mode not in ("linear+u", "u"):
+            raise ParameterError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+
+    def kernel_spec(self, B_lower, B_upper):
+        mode = 1.0 if self.force_mode == "linear+u" else 0.0
+        return 2, np.array([0.0, 0.0, B_lower, B_upper, self.k_lin, mode, 0.0]), gain_row(self.K, self.measure)
+
+
+@dataclass(frozen=True)
+class ActiveForce(Strategy):
+    """Ideal active suspension: force u = K y on the linear suspension (k_s = 10100 N/m in the paper)."""
+
+    K: tuple
+    measure: tuple = ("tire-deflection", "body-velocity")
+    suspension_stiffness: float = 10100.0
+    name: str = "active"
+    uses_rubber: bool = field(default=False, init=False)
+
+    def kernel_spec(self, B_lower, B_upper):
+        return 3, np.array([0.0, 0.0, B_lower, B_upper, 0.0, 0.0, 0.0]), gain_row(self.K, self.measure)

@@ -1,0 +1,185 @@
+"""Road profiles: the bump of Eq. (48), ISO 8608 random roads by the FFT method (Eq. 49), and
+profiles read from CSV. Every profile is a :class:`RoadProfile`: elevation [m] on a uniform time grid.
+
+Each random profile takes an explicit seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import DataError, InputError
+
+__all__ = ["RoadProfile", "bump_road", "random_road", "road_from_csv", "ISO8608_CLASSES", "iso8608_gq",
+           "road_psd"]
+
+#: ISO 8608 geometric-mean displacement PSD Gd(n0) [m^3] at n0 = 0.1 cycles/m, waviness w = 2
+#: (class A lies in [0, 32e-6), B in [32e-6, 128e-6), ... each class a factor 4 above the last).
+ISO8608_CLASSES = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+
+
+def iso8608_gq(road_class: str) -> float:
+    """Geometric-mean Gq(n0) [m^3] of an ISO 8608 class A-H (n0 = 0.1 cycles/m)."""
+    try:
+        return ISO8608_CLASSES[road_class.upper()]
+    except (KeyError, AttributeError):
+        raise InputError(f"unknown ISO 8608 road class {road_class!r}; choose one of {', '.join(ISO8608_CLASSES)}") from None
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """Road elevation under the wheel, sampled at ``time_s[k] = k dt``.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        Sample times [s], uniform, starting at 0.
+    elevation_m : numpy.ndarray
+        Elevation z_g [m].
+    kind : str
+        ``bump``, ``random`` or ``file``.
+    description : str
+        Parameters of the profile.
+    """
+
+    time_s: np.ndarray
+    elevation_m: np.ndarray
+    kind: str
+    description: str = ""
+
+    @property
+    def dt(self) -> float:
+        return float(self.time_s[1] - self.time_s[0])
+
+    def to_csv(self, path) -> None:
+        """Write ``time_s, elevation_m`` (atomically)."""
+        from .._io import atomic_write_text
+
+        lines = [f"# road profile: {self.kind}; {self.description}", "time_s,elevation_m"]
+        lines += [f"{t!r},{z!r}" for t, z in zip(self.time_s.tolist(), self.elevation_m.tolist())]
+        atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _grid(duration: float, dt: float) -> np.ndarray:
+    for name, v in (("duration", duration), ("dt", dt)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise InputError(f"{name} = {v!r} must be a positive number of seconds")
+    n = int(round(duration / dt))
+    if n < 2:
+        raise InputError(f"duration = {duration!r} s is shorter than two time steps of {dt!r} s")
+    return dt * np.arange(n + 1)
+
+
+def bump_road(height: float = 0.04, length: float = 5.0, speed: float = 25.0, duration: float = 2.0,
+              dt: float = 1e-3) -> RoadProfile:
+    """Eq. (48): ``z_g = H/2 (1 - cos(2 pi v t / L))`` for ``0 <= t <= L/v``, else 0.
+
+    Parameters
+    ----------
+    height : float
+        Bump height H [m].
+    length : float
+        Bump length L [m].
+    speed : float
+        Vehicle speed v [m/s].
+    duration, dt : float
+        Length of the profile and time step [s].
+    """
+    for name, v in (("height", height), ("length", length), ("speed", speed)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"bump {name} = {v!r} must be > 0")
+    t = _grid(duration, dt)
+    z = np.where(t <= length / speed, 0.5 * height * (1 - np.cos(2 * np.pi * speed * t / length)), 0.0)
+    return RoadProfile(t, z, "bump", f"H = {height} m, L = {length} m, v = {speed} m/s")
+
+
+def road_psd(f, gq_n0: float, speed: float, n0: float = 0.1):
+    """Eq. (49): one-sided temporal displacement PSD ``Gq(f) = Gq(n0) v n0^2 / f^2`` [m^2/Hz]."""
+    f = np.asarray(f, dtype=float)
+    return gq_n0 * speed * n0**2 / f**2
+
+
+def random_road(gq_n0: float = 64e-6, speed: float = 60 / 3.6, duration: float = 5.0, dt: float = 1e-3,
+                seed: int = 0, n0: float = 0.1, n_min: float = 0.011, n_max: float = 2.83) -> RoadProfile:
+    """Random road by the FFT method with random phases (Beaulieu & Tan 1997 in the paper).
+
+    ``z_g(t) = sum_k sqrt(2 Gq(f_k) df) cos(2 pi f_k t + phi_k)`` over the lines ``f_k = k/T`` that fall in
+    the spatial band ``[n_min, n_max]`` cycles/m times v (ISO 8608's 0.011-2.83 by default), with
+    independent uniform phases from ``numpy.random.default_rng(seed)``. Evaluated by an inverse FFT.
+
+    Parameters
+    ----------
+    gq_n0 : float
+        Gq(n0) [m^3]; the paper's value is 64e-6 ("class C"; ISO 8608's class B mean, see
+        docs/interpretations.md R1). :func:`iso8608_gq` gives a class's value.
+    speed : float
+        Vehicle speed v [m/s].
+    duration, dt : float
+        Length [s] and time step [s] (the sampling rate is 1/dt).
+    seed : int
+        Seed of the phases.
+    """
+    if not (math.isfinite(gq_n0) and gq_n0 > 0):
+        raise InputError(f"Gq(n0) = {gq_n0!r} m^3 must be > 0")
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed = {speed!r} m/s must be > 0")
+    if not 0 < n_min < n_max:
+        raise InputError(f"need 0 < n_min < n_max, got {n_min!r}, {n_max!r} cycles/m")
+    t = _grid(duration, dt)
+    N = t.size - 1  # one period of the FFT grid
+    T = N * dt
+    f = np.fft.rfftfreq(N, dt)
+    band = (f >= n_min * speed) & (f <= n_max * speed) & (f > 0)
+    rng = np.random.default_rng(seed)
+    phases = rng.uniform(0.0, 2 * np.pi, f.size)
+    amp = np.zeros(f.size)
+    amp[band] = np.sqrt(2 * road_psd(f[band], gq_n0, speed, n0) / T)
+    # sum_k amp_k cos(2 pi f_k t + phi_k) = irfft with coefficients (N/2) amp e^{j phi}
+    spec = 0.5 * N * amp * np.exp(1j * phases)
+    z = np.fft.irfft(spec, N)
+    z = np.concatenate([z, z[:1]])  # the profile at t = T closes the period
+    return RoadProfile(t, z, "random", f"Gq(n0) = {gq_n0:g} m^3, n0 = {n0} 1/m, v = {speed:.6g} m/s, "
+                       f"band {n_min}-{n_max} 1/m, seed = {seed}")
+
+
+def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: float | None = None) -> RoadProfile:
+    """A profile from a CSV file with ``elevation_m`` against ``time_s`` or ``distance_m``.
+
+    Distance needs ``speed`` [m/s]. The profile is linearly interpolated onto a grid of step ``dt``
+    [s], from 0 to the last sample (or ``duration``).
+
+    Raises
+    ------
+    DataError
+        For a malformed file (the message names the file, line and column), non-increasing times or
+        distances, or a missing speed for a distance profile.
+    """
+    import csv as _csv
+    from pathlib import Path
+
+    from .._io import read_csv_columns
+
+    p = Path(path)
+    try:
+        head = next((ln for ln in p.read_text(encoding="utf-8-sig").splitlines() if ln.strip() and not ln.startswith("#")), "")
+    except OSError as exc:
+        raise DataError(f"cannot read road file {str(p)!r}: {exc.strerror}") from None
+    names = [h.strip() for h in next(_csv.reader([head]))] if head else []
+    axis = "time_s" if "time_s" in names else ("distance_m" if "distance_m" in names else "time_s")
+    cols = read_csv_columns(p, (axis, "elevation_m"))
+    x = cols[axis]
+    if x.size < 2 or np.any(np.diff(x) <= 0):
+        raise DataError(f"{p}: column {axis} must increase strictly (at least two rows)")
+    if axis == "distance_m":
+        if speed is None or not speed > 0:
+            raise DataError(f"{p}: a profile against distance_m needs a speed > 0 [m/s]")
+        x = x / speed
+    x = x - x[0]
+    t = _grid(duration if duration is not None else float(x[-1]), dt)
+    if t[-1] > x[-1] + 1e-12:
+        raise DataError(f"{p}: the profile covers {x[-1]:.6g} s, shorter than the {t[-1]:.6g} s asked for")
+    z = np.interp(t, x, cols["elevation_m"])
+    return RoadProfile(t, z, "file", f"{p.name} ({axis})")

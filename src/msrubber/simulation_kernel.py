@@ -1,0 +1,146 @@
+"""Compiled quarter-car loop: Newmark average acceleration with Newton, the MS-rubber kernel, the
+inverse model and the control strategies in one numba function (Sec. 4.1, Eqs. 32-47).
+
+Degrees of freedom ``q = [z_t, z_s - z_t]`` (Eq. 34). Residual (Eq. 43, with the sign of Eq. 37
+corrected, docs/interpretations.md S1)::
+
+    R0 = m_s (a0 + a1) + k_s q1 + c_s v1 + F_r - 0
+    R1 = m_t a0 + k_t q0 - k_s q1 - c_s v1 - F_r - k_t z_g
+
+``F_r`` is the MS-rubber device force ``A_f tau(gamma = q1 * s_d, B)`` (semi-active strategies) or the
+ideal actuator force ``u = K y`` (active). The loop only wires together functions defined elsewhere:
+the material step (``materials.kernels``), the inverse model (``inverse.kernels``) and the Newmark
+relations (``integrators.newmark``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .integrators.newmark import newmark_correct, newmark_kinematics
+from .inverse.kernels import solve_into
+from .materials.kernels import maxwell_coefficients, step_coeffs_into
+
+__all__ = ["run_quarter_car", "STRATEGY_CODES", "VEHICLE_LAYOUT", "STRATEGY_LAYOUT"]
+
+#: strategy codes understood by the kernel
+STRATEGY_CODES = {"constant-field": 0, "skyhook-on-off": 1, "semi-active-force": 2, "active": 3}
+#: layout of the ``veh`` vector
+VEHICLE_LAYOUT = ("m_s", "m_t", "k_s", "c_s", "k_t", "force_per_stress", "strain_per_deflection")
+#: layout of the ``sp`` vector
+STRATEGY_LAYOUT = ("B_const", "B_on", "B_lo", "B_hi", "k_lin", "force_mode", "sky_c")
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _control_force(Kc, q0, q1, v0, v1, zg):
+    """u = K C x over the extended state x = [z_s - z_t, z_t - z_g, dz_s/dt, dz_t/dt] (Eq. 26);
+    ``Kc`` is the gain times C (length 4); q = [z_t, z_s - z_t]."""
+    return Kc[0] * q1 + Kc[1] * (q0 - zg) + Kc[2] * (v0 + v1) + Kc[3] * v0
+
+
+@njit(cache=True, nogil=True)
+def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_method, inv_tol, inv_grid,
+                    newton_tol, newton_max, fd_tangent, paper_start):
+    """Simulate the quarter car over the road samples ``zg[k]`` at ``t = k dt``.
+
+    Returns ``(q, v, a, B, F_r, F_des, iterations, status, fail_step, fail_residual)``; ``status`` is 0
+    on success and 1 if Newton did not converge at step ``fail_step``.
+    """
+    n = zg.shape[0]
+    ms, mt, ks, cs, kt, Af, sd = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6]
+    Q = np.zeros((n, 2))
+    V = np.zeros((n, 2))
+    A = np.zeros((n, 2))
+    Bs = np.zeros(n)
+    Fr_out = np.zeros(n)
+    Fd_out = np.full(n, np.nan)
+    iters = np.zeros(n, dtype=np.int64)
+    Q[0, 0] = zg[0]  # at rest in static equilibrium on the road
+    decay, gain = maxwell_coefficients(G, eta, dt, exact)
+    cur = state0.copy()
+    trial = np.empty_like(state0)
+    probe = np.empty_like(state0)
+    scratch = np.empty(state0.shape[0])
+    rubber = code != 3
+    B_prev = -1.0
+    c2 = 2.0 / dt
+    c4 = 4.0 / (dt * dt)
+    for k in range(1, n):
+        # previous state, as scalars (two degrees of freedom; no allocation in the loop)
+        qp0, qp1 = Q[k - 1, 0], Q[k - 1, 1]
+        vp0, vp1 = V[k - 1, 0], V[k - 1, 1]
+        ap0, ap1 = A[k - 1, 0], A[k - 1, 1]
+        if paper_start:
+            # Eq. (39): start acceleration from equilibrium with the new load G_n and the old state
+            fr_prev = Fr_out[k - 1]
+            ap0 = (kt * zg[k] - (kt * qp0 - ks * qp1 - cs * vp1 - fr_prev)) / mt
+            ap1 = -(ks * qp1 + cs * vp1 + fr_prev) / ms - ap0
+        a0, a1 = ap0, ap1  # predictor: the start acceleration
+        q0, v0 = newmark_kinematics(qp0, vp0, ap0, a0, dt)
+        q1, v1 = newmark_kinematics(qp1, vp1, ap1, a1, dt)
+        # --- field for this step (held over the step, Fig. 9), from the measurements at t_{k-1}
+        B = 0.0
+        if code == 0:
+            B = sp[0]
+        elif code == 1:
+            B = sp[1] if (vp0 + vp1) * qp1 > 0.0 else sp[2]
+        elif code == 2:
+            u = _control_force(Kc, qp0, qp1, vp0, vp1, zg[k - 1])
+            F_des = u + sp[4] * q1 if sp[5] == 1.0 else u
+            Fd_out[k] = F_des
+            B, _, _, _ = solve_into(inv_method, cur, q1 * sd, F_des / Af, sp[2], sp[3], inv_tol, inv_grid, B_prev,
+                                    p, decay, gain, scratch)
+        Bs[k] = B
+        B_prev = B
+        # --- Newton on the residual with the field fixed
+        converged = False
+        res = math.inf
+        Fr = 0.0
+        for it in range(newton_max + 1):
+            if rubber:
+                stress, tan = step_coeffs_into(cur, q1 * sd, B, p, decay, gain, trial)
+                Fr = Af * stress
+                dF0 = 0.0
+                dF1 = Af * tan * sd
+                if fd_tangent:
+                    h = 1e-9 + 1e-7 * abs(q1)
+                    s_h, _ = step_coeffs_into(cur, (q1 + h) * sd, B, p, decay, gain, probe)
+                    dF1 = Af * (s_h - stress) / h
+            else:
+                Fr = _control_force(Kc, q0, q1, v0, v1, zg[k])
+                # d/dq of K C x along the Newmark relation dv = (2/dt) dq
+                dF0 = Kc[1] + c2 * (Kc[2] + Kc[3])
+                dF1 = Kc[0] + c2 * Kc[2]
+                Fd_out[k] = Fr
+            R0 = ms * (a0 + a1) + ks * q1 + cs * v1 + Fr
+            R1 = mt * a0 + kt * q0 - ks * q1 - cs * v1 - Fr - kt * zg[k]
+            res = max(abs(R0), abs(R1))
+            if res < newton_tol:
+                converged = True
+                iters[k] = it
+                break
+            if it == newton_max:
+                break
+            # S = 4M/dt^2 + 2C/dt + K + dF/dq, with M = [[ms, ms], [mt, 0]], K = [[0, ks], [kt, -ks]],
+            # C = [[0, cs], [0, -cs]], F = [F_r, -F_r]
+            S00 = c4 * ms + dF0
+            S01 = c4 * ms + c2 * cs + ks + dF1
+            S10 = c4 * mt + kt - dF0
+            S11 = -c2 * cs - ks - dF1
+            det = S00 * S11 - S01 * S10
+            dq0 = -(S11 * R0 - S01 * R1) / det
+            dq1 = -(-S10 * R0 + S00 * R1) / det
+            q0, v0, a0 = newmark_correct(q0, v0, a0, dq0, dt)
+            q1, v1, a1 = newmark_correct(q1, v1, a1, dq1, dt)
+        if not converged:
+            return Q, V, A, Bs, Fr_out, Fd_out, iters, 1, k, res
+        Q[k, 0], Q[k, 1] = q0, q1
+        V[k, 0], V[k, 1] = v0, v1
+        A[k, 0], A[k, 1] = a0, a1
+        Fr_out[k] = Fr
+        if rubber:
+            cur, trial = trial, cur
+    return Q, V, A, Bs, Fr_out, Fd_out, iters, 0, -1, 0.0

@@ -1,0 +1,76 @@
+"""The MS-rubber suspension device of Wang et al. (2021), Section 4.1 and Eq. (30)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ParameterError
+
+__all__ = ["MSRubberDevice", "WANG2021_DEVICE"]
+
+
+@dataclass(frozen=True)
+class MSRubberDevice:
+    """Shear-mode sandwich of MS-rubber layers, in parallel with a linear spring and a damper.
+
+    ``stacks`` parallel stacks of ``layers / stacks`` layers each; in a stack the layers are in series,
+    so the shear strain is ``deflection / (layers/stacks * layer_thickness)``, and the force is
+    ``stacks * layer_area * stress``.
+
+    Parameters
+    ----------
+    layers : int
+        Total number of MS-rubber layers [-].
+    stacks : int
+        Parallel stacks [-]; ``layers`` must be a multiple of it.
+    layer_thickness : float
+        Thickness of one layer [m].
+    layer_area : float
+        Sheared area of one layer [m^2].
+    parallel_stiffness : float
+        Linear spring in parallel [N/m].
+    damping : float
+        Viscous damper c_s in parallel [N s/m].
+    """
+
+    layers: int = 10
+    stacks: int = 2
+    layer_thickness: float = 0.04
+    layer_area: float = 0.01
+    parallel_stiffness: float = 2100.0
+    damping: float = 200.0
+    source: str = "Wang et al. (2021) Front. Mater. 8:659780, Sec. 4.1, Eq. (30)"
+
+    def __post_init__(self):
+        if int(self.layers) != self.layers or int(self.stacks) != self.stacks or self.layers < 1 or self.stacks < 1:
+            raise ParameterError(f"layers = {self.layers!r} and stacks = {self.stacks!r} must be positive integers")
+        if self.layers % self.stacks:
+            raise ParameterError(f"layers = {self.layers} is not a multiple of stacks = {self.stacks}")
+        for key in ("layer_thickness", "layer_area"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v > 0):
+                raise ParameterError(f"device {key} = {v!r} must be > 0")
+        for key in ("parallel_stiffness", "damping"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v >= 0):
+                raise ParameterError(f"device {key} = {v!r} must be >= 0")
+
+    @property
+    def strain_per_deflection(self) -> float:
+        """Shear strain per metre of suspension deflection [1/m]."""
+        return 1.0 / (self.layers // self.stacks * self.layer_thickness)
+
+    @property
+    def force_per_stress(self) -> float:
+        """Device force per unit shear stress [m^2]."""
+        return self.stacks * self.layer_area
+
+    def linear_stiffness(self, shear_modulus: float) -> float:
+        """Eq. (30): rubber stiffness for a shear modulus [Pa], without the parallel spring [N/m]."""
+        return self.force_per_stress * shear_modulus * self.strain_per_deflection
+
+
+#: Sec. 4.1: 10 layers of 0.04 m x (0.10 m)^2 in two stacks of five, 2100 N/m in parallel, c_s = 200 N s/m
+WANG2021_DEVICE = MSRubberDevice()
