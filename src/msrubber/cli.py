@@ -440,6 +440,150 @@ def hinf(alpha, beta, measure, plant_file, k0, max_iter, no_refine, seed, solver
         click.echo(f"note: {note}")
 
 
+def _road_options(f):
+    f = click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random road's phases.")(f)
+    f = click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step [s] (sampling 1/dt).")(f)
+    f = click.option("--duration", type=float, default=5.0, show_default=True, help="Length of the record [s].")(f)
+    f = click.option("--speed-kmh", type=float, default=None,
+                     help="Vehicle speed [km/h]. Default: 90 (25 m/s) for the bump, 60 for the random road.")(f)
+    f = click.option("--gq", type=float, default=None,
+                     help="Road roughness Gq(n0) [m^3] at n0 = 0.1 1/m (default 64e-6, the paper's value).")(f)
+    f = click.option("--class", "road_class", type=click.Choice(list("ABCDEFGH"), case_sensitive=False), default=None,
+                     help="ISO 8608 class by its geometric-mean Gq(n0) (A = 16e-6, B = 64e-6, C = 256e-6 m^3, ...).")(f)
+    return f
+
+
+def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed):
+    from .roads import bump_road, iso8608_gq, random_road, road_from_csv
+
+    for name, v in (("duration", duration), ("dt", dt)):
+        if not (np.isfinite(v) and v > 0):
+            raise click.BadParameter(f"{name} = {v!r} must be > 0 [s]", param_hint=f"--{name}")
+    if road_class and gq is not None:
+        raise click.UsageError("give either --class or --gq, not both")
+    if speed_kmh is not None and not (np.isfinite(speed_kmh) and speed_kmh > 0):
+        raise click.BadParameter(f"{speed_kmh!r} must be > 0 [km/h]", param_hint="--speed-kmh")
+    if kind == "bump":
+        return bump_road(0.04, 5.0, 25.0 if speed_kmh is None else speed_kmh / 3.6, duration=duration, dt=dt)
+    if kind == "random":
+        g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
+        return random_road(g, (60.0 if speed_kmh is None else speed_kmh) / 3.6, duration=duration, dt=dt, seed=seed)
+    return road_from_csv(kind, dt=dt, speed=None if speed_kmh is None else speed_kmh / 3.6)
+
+
+@cli.command()
+@click.option("--kind", type=click.Choice(["bump", "random"]), required=True,
+              help="bump: Eq. (48), H = 0.04 m, L = 5 m; random: Eq. (49) by the FFT method.")
+@_road_options
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="CSV with columns time_s, elevation_m.")
+def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out):
+    """Write a road profile (elevation against time) as CSV."""
+    r = _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed)
+    r.to_csv(out)
+    click.echo(f"wrote {r.time_s.size} samples ({r.description}) to {out}", err=True)
+
+
+def _gain(gain: str, seed: int):
+    from .control.strategies import PAPER_STRATEGIES  # noqa: F401  (names documented in --help)
+
+    if gain == "paper":
+        return PAPER_HINF_K
+    if gain in ("design", "lmi"):
+        from .control import LTIPlant, synthesize_sof_hinf
+        from .vehicle import hinf_plant_matrices
+
+        d = synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), seed=seed)
+        return tuple((d.K if gain == "design" else d.lmi_K).ravel())
+    vals = FLOATS.convert(gain, None, None)
+    if len(vals) != 2:
+        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'lmi' or two gains K1,K2", param_hint="--gain")
+    return vals
+
+
+@cli.command()
+@click.option("--road", "road_kind", default="bump", show_default=True, metavar="bump|random|FILE.csv",
+              help="Road: the bump, a random road, or a CSV profile (time_s or distance_m, elevation_m).")
+@click.option("--strategy", type=click.Choice(["passive-on", "passive-off", "skyhook", "hinf", "active"]),
+              default="hinf", show_default=True, help="Control strategy of Sec. 4.")
+@_road_options
+@click.option("--params", "params", default=None, metavar="FILE.json|NAME",
+              help="Material parameters (Maxwell model). Default: wang2021-round3.")
+@click.option("--gain", default="paper", show_default=True, metavar="paper|design|lmi|K1,K2",
+              help="Gain of hinf and active on (tire deflection, body velocity): the published K, our certified "
+                   "design, our LMI gain, or two numbers [N/m, N s/m].")
+@click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
+              help="hinf: the rubber supplies 8000 N/m * deflection + u, or u alone (docs S3).")
+@click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True,
+              help="Inverse model of the hinf strategy.")
+@click.option("--tangent", type=click.Choice(["analytic", "fd"]), default="analytic", show_default=True,
+              help="Newton tangent of the rubber force: from the material kernel or by finite differences.")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Time series CSV: time_s, road_m, body_acceleration_m_s2, suspension_deflection_m, "
+                   "tire_deflection_m, field_T, rubber_force_N, desired_force_N.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Responses against time (PNG).")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object: rms and peak (body_acceleration, suspension_deflection, tire_deflection), "
+                   "compute_time_s, newton_iterations.")
+def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed, params, gain, force_mode,
+             inverse_method, tangent, out, plot, as_json):
+    """Simulate the quarter car with the MS-rubber suspension (Newmark-beta with Newton, Sec. 4.1)."""
+    from .control.strategies import paper_strategy
+    from .materials import MSRubber
+    from .simulation import IntegratorOptions, Simulation
+
+    rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed)
+    K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
+    strat = paper_strategy(strategy, K=K, force_mode=force_mode)
+    res = Simulation(strat, rd, material=MSRubber(_load_params(params, "maxwell")), inverse_method=inverse_method,
+                     integrator=IntegratorOptions(tangent=tangent)).run()
+    if out:
+        res.to_csv(out)
+    if plot:
+        from .plotting import plot_responses
+
+        plot_responses({strategy: res}, plot, title=f"{strategy} on {rd.kind}: {rd.description}")
+    d = res.to_dict()
+    if strategy in ("hinf", "active"):
+        d["K"] = list(K)
+    if as_json:
+        _emit_json(d)
+        return
+    click.echo(f"{strategy} on {rd.kind} ({rd.description}), {d['steps']} steps of {dt:g} s in {d['compute_time_s']:.3f} s, "
+               f"{d['newton_iterations']} Newton iterations")
+    for m in ("body_acceleration", "suspension_deflection", "tire_deflection"):
+        click.echo(f"  {m:22s} RMS {d['rms'][m]:.5g}  peak {d['peak'][m]:.5g}")
+
+
+@cli.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="reproduce-out", show_default=True,
+              help="Folder for report.md, the tables (CSV), the figures (PNG) and the time series.")
+@click.option("--gain", type=click.Choice(["paper", "design", "lmi"]), default="paper", show_default=True,
+              help="Gain of the hinf and active simulations: the published K (default), our certified design, "
+                   "or our LMI gain. With 'paper', the designed gain's results are added to the report.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of every random input.")
+@click.option("--spread-seeds", type=click.IntRange(0, None), default=10, show_default=True,
+              help="Random-road seeds for the seed-to-seed spread in the report.")
+@click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
+              help="Force law of the hinf strategy (docs S3); the other one is reported too.")
+@click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True)
+def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method):
+    """Run the whole paper on built-in defaults and write a report beside the paper's numbers.
+
+    Steps: the fit on the shipped synthetic data, the inverse-model check, the H-infinity design, and
+    the ten simulations (five strategies on the bump and on the random road). Progress goes to stderr.
+    """
+    import time as _time
+
+    from .paper import reproduce as run_all, write
+
+    t0 = _time.perf_counter()
+    rep = run_all(gain=gain, seed=seed, spread_seeds=spread_seeds, force_mode=force_mode,
+                  inverse_method=inverse_method, progress=lambda m: click.echo(m, err=True))
+    click.echo("writing the report and figures ...", err=True)
+    path = write(rep, out_dir)
+    click.echo(f"wrote {path} ({_time.perf_counter() - t0:.1f} s in all)", err=True)
+
+
 def main(argv=None) -> None:
     """Entry point of the ``msrubber`` console script."""
     try:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .integrators.newmark import newmark_correct, newmark_kinematics
+from .integrators.newmark import newmark_acceleration, newmark_kinematics
 from .inverse.kernels import solve_into
 from .materials.kernels import maxwell_coefficients, step_coeffs_into
 
@@ -78,9 +78,9 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
             fr_prev = Fr_out[k - 1]
             ap0 = (kt * zg[k] - (kt * qp0 - ks * qp1 - cs * vp1 - fr_prev)) / mt
             ap1 = -(ks * qp1 + cs * vp1 + fr_prev) / ms - ap0
-        a0, a1 = ap0, ap1  # predictor: the start acceleration
-        q0, v0 = newmark_kinematics(qp0, vp0, ap0, a0, dt)
-        q1, v1 = newmark_kinematics(qp1, vp1, ap1, a1, dt)
+        # predictor: the start acceleration carried over the step
+        q0, v0 = newmark_kinematics(qp0, vp0, ap0, ap0, dt)
+        q1, v1 = newmark_kinematics(qp1, vp1, ap1, ap1, dt)
         # --- field for this step (held over the step, Fig. 9), from the measurements at t_{k-1}
         B = 0.0
         if code == 0:
@@ -95,25 +95,38 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
                                     p, decay, gain, scratch)
         Bs[k] = B
         B_prev = B
-        # --- Newton on the residual with the field fixed
+        # --- Newton on the residual, Eqs. (43)-(47), with the field fixed. R0 + R1 does not contain the
+        # suspension force and is linear, so z_t is eliminated exactly: q0 = A0 + A1 q1. What is left is
+        # a scalar equation R0(q1) = 0, strictly increasing in q1 (every branch of the rubber has a
+        # positive tangent). Newton on it is Eq. (47)'s Newton; a bracket kept on the way makes a
+        # bisection step whenever Newton would leave it, so friction kinks cannot make it cycle.
+        den = (ms + mt) * c4 + kt
+        A1 = -ms * c4 / den
+        A0 = (kt * zg[k] + (ms + mt) * (c4 * (qp0 + dt * vp0) + ap0) + ms * (c4 * (qp1 + dt * vp1) + ap1)) / den
+        lin = ms * c4 * (A1 + 1.0) + ks + cs * c2
+        lo = -math.inf
+        hi = math.inf
         converged = False
         res = math.inf
         Fr = 0.0
         for it in range(newton_max + 1):
+            q0 = A0 + A1 * q1
+            a0 = newmark_acceleration(q0, qp0, vp0, ap0, dt)
+            a1 = newmark_acceleration(q1, qp1, vp1, ap1, dt)
+            q0, v0 = newmark_kinematics(qp0, vp0, ap0, a0, dt)
+            q1, v1 = newmark_kinematics(qp1, vp1, ap1, a1, dt)
             if rubber:
                 stress, tan = step_coeffs_into(cur, q1 * sd, B, p, decay, gain, trial)
                 Fr = Af * stress
-                dF0 = 0.0
-                dF1 = Af * tan * sd
+                dF = Af * tan * sd
                 if fd_tangent:
                     h = 1e-9 + 1e-7 * abs(q1)
                     s_h, _ = step_coeffs_into(cur, (q1 + h) * sd, B, p, decay, gain, probe)
-                    dF1 = Af * (s_h - stress) / h
+                    dF = Af * (s_h - stress) / h
             else:
                 Fr = _control_force(Kc, q0, q1, v0, v1, zg[k])
-                # d/dq of K C x along the Newmark relation dv = (2/dt) dq
-                dF0 = Kc[1] + c2 * (Kc[2] + Kc[3])
-                dF1 = Kc[0] + c2 * Kc[2]
+                # total derivative along q0 = A0 + A1 q1 and dv = (2/dt) dq
+                dF = Kc[0] + c2 * Kc[2] + A1 * (Kc[1] + c2 * (Kc[2] + Kc[3]))
                 Fd_out[k] = Fr
             R0 = ms * (a0 + a1) + ks * q1 + cs * v1 + Fr
             R1 = mt * a0 + kt * q0 - ks * q1 - cs * v1 - Fr - kt * zg[k]
@@ -124,17 +137,21 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
                 break
             if it == newton_max:
                 break
-            # S = 4M/dt^2 + 2C/dt + K + dF/dq, with M = [[ms, ms], [mt, 0]], K = [[0, ks], [kt, -ks]],
-            # C = [[0, cs], [0, -cs]], F = [F_r, -F_r]
-            S00 = c4 * ms + dF0
-            S01 = c4 * ms + c2 * cs + ks + dF1
-            S10 = c4 * mt + kt - dF0
-            S11 = -c2 * cs - ks - dF1
-            det = S00 * S11 - S01 * S10
-            dq0 = -(S11 * R0 - S01 * R1) / det
-            dq1 = -(-S10 * R0 + S00 * R1) / det
-            q0, v0, a0 = newmark_correct(q0, v0, a0, dq0, dt)
-            q1, v1, a1 = newmark_correct(q1, v1, a1, dq1, dt)
+            slope = lin + dF
+            if not rubber:
+                q1 = q1 - R0 / slope  # linear: one exact step
+                continue
+            if R0 > 0.0:
+                hi = min(hi, q1)
+            else:
+                lo = max(lo, q1)
+            q_new = q1 - R0 / slope if slope > 0.0 else math.nan
+            if not (lo < q_new < hi):
+                if math.isfinite(lo) and math.isfinite(hi):
+                    q_new = 0.5 * (lo + hi)
+                elif not math.isfinite(q_new):
+                    q_new = q1 - R0 / lin
+            q1 = q_new
         if not converged:
             return Q, V, A, Bs, Fr_out, Fd_out, iters, 1, k, res
         Q[k, 0], Q[k, 1] = q0, q1

@@ -200,9 +200,32 @@ def test_field_drop_slip_rule():
     high = state.friction_stress
     _, tmax0, _ = kernels.field_dependent(p, 0.0)
     assert high > tmax0
+    _, s_back = m.step(state, 0.199, 0.83, 1e-3)  # reverse at the high field: tau_fs > tau_fmax(0)
+    assert s_back.reversal_stress > tmax0
+    _, s_same = m.step(s_back, 0.198, 0.0, 1e-3)  # same direction, field dropped: the element slips
+    assert s_same.reversal_stress == pytest.approx(tmax0, rel=1e-12)
+    assert abs(s_same.friction_stress) <= tmax0
     _, s_rev = m.step(state, 0.199, 0.0, 1e-3)  # reverse and drop the field at once
-    assert s_rev.reversal_stress == pytest.approx(tmax0)
+    # the reversal stress is the old branch's stress at the reversal point, at the new field
+    _, tm, gh = kernels.field_dependent(p, 0.0)
+    expected, _ = kernels.friction_stress(state.strain, 1.0, state.reversal_strain, min(state.reversal_stress, tm), tm, gh)
+    assert s_rev.reversal_stress == pytest.approx(expected, rel=1e-12)
     assert abs(s_rev.friction_stress) <= tmax0
+
+
+@settings(max_examples=200, deadline=None)
+@given(strain_paths, field_paths, st.floats(0.0, 1.2))
+def test_friction_is_continuous_in_strain_for_any_history_and_field(gammas, fields, B_now):
+    """At a fixed field, the stress of a trial step is continuous at the last committed strain."""
+    n = min(len(gammas), len(fields))
+    m = MSRubber(ROUND3)
+    s = m.initial_state()
+    for g, B in zip(gammas[:n], fields[:n]):
+        _, s = m.step(s, g, B, 1e-3)
+    eps = 1e-10
+    up = m.step(s, s.strain + eps, B_now, 1e-3)[0]
+    dn = m.step(s, s.strain - eps, B_now, 1e-3)[0]
+    assert abs(up - dn) <= 1e-9 * max(1.0, abs(up)) + 1e6 * eps
 
 
 # ----------------------------------------------------------------------------------- describing function

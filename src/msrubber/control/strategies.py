@@ -15,7 +15,7 @@ import numpy as np
 from ..exceptions import ParameterError
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
-           "gain_row"]
+           "gain_row", "PAPER_STRATEGIES", "paper_strategy"]
 
 #: measured outputs by name -> row over the extended state (same names as the quarter-car plant)
 MEASUREMENT_ROWS = {
@@ -117,3 +117,26 @@ class ActiveForce(Strategy):
 
     def kernel_spec(self, B_lower, B_upper):
         return 3, np.array([0.0, 0.0, B_lower, B_upper, 0.0, 0.0, 0.0]), gain_row(self.K, self.measure)
+
+
+#: the five strategies of the paper, by CLI name
+PAPER_STRATEGIES = ("passive-on", "passive-off", "skyhook", "hinf", "active")
+
+
+def paper_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "body-velocity"), B_upper: float = 0.83,
+                   force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0) -> Strategy:
+    """One of the paper's five strategies by name (``K`` is used by ``hinf`` and ``active``).
+
+    The default K is the published gain of Sec. 3.2 (alpha = 4, beta = 10).
+    """
+    if name == "passive-on":
+        return ConstantField(B_upper, name="passive-on")
+    if name == "passive-off":
+        return ConstantField(0.0, name="passive-off")
+    if name == "skyhook":
+        return SkyhookOnOff(B_upper, name="skyhook")
+    if name == "hinf":
+        return SemiActiveForce(tuple(np.ravel(K)), tuple(measure), force_mode, k_lin, name="hinf")
+    if name == "active":
+        return ActiveForce(tuple(np.ravel(K)), tuple(measure), active_stiffness)
+    raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(PAPER_STRATEGIES)}")

@@ -24,7 +24,7 @@ from numba import njit
 
 from ..exceptions import ConvergenceError, InputError
 
-__all__ = ["newmark_kinematics", "newmark_correct", "solve_newmark", "NewmarkResult"]
+__all__ = ["newmark_kinematics", "newmark_acceleration", "newmark_correct", "solve_newmark", "NewmarkResult"]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -33,6 +33,12 @@ def newmark_kinematics(q_prev, v_prev, a_prev, a_new, dt):
     q = q_prev + dt * v_prev + 0.25 * dt * dt * (a_prev + a_new)
     v = v_prev + 0.5 * dt * (a_prev + a_new)
     return q, v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def newmark_acceleration(q, q_prev, v_prev, a_prev, dt):
+    """The acceleration at the end of a step that reaches position ``q`` (inverse of the rule above)."""
+    return 4.0 / (dt * dt) * (q - q_prev - dt * v_prev) - a_prev
 
 
 @njit(cache=True, nogil=True, inline="always")

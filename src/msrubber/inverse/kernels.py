@@ -27,6 +27,10 @@ def _g(state, gamma, target, B, p, ve, scratch):
     return target - ve - s
 
 
+#: relative stress tolerance under which a minimum of |g| without a sign change counts as reached
+REACH_RTOL = 1e-5
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _is_root(gv, target):
     """A residual at rounding level counts as an exact match (1e-9 of the target, at least 1e-9 Pa)."""
@@ -128,11 +132,11 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
 
     Rule among several roots: the bracket nearest to ``B_prev`` (the previous field), for a smooth
     field command; ``B_prev < 0`` means no preference (the lowest field wins). If the grid shows no sign
-    change and the smallest ``|g|`` is at a bound, that bound is returned, flagged saturated (as in
-    Eq. 13). If it is at an interior grid point, it is refined by golden-section search over the
-    neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``): a sign change met on the way (two roots
-    inside one grid cell) is refined by Brent; otherwise the field of the closest stress is returned,
-    flagged saturated.
+    change, the grid point with the smallest ``|g|`` is refined by golden-section search over its
+    neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``, or 1e-3 when that point is a bound): a
+    sign change met on the way (two roots inside one grid cell) is refined by Brent; otherwise the
+    field of the closest stress is returned, flagged saturated unless that stress is within
+    ``REACH_RTOL`` (1e-5) of the target (a minimum of |g| that touches zero at a kink of tau(B)).
     """
     m = n_grid if n_grid >= 2 else 2
     h = (B_hi - B_lo) / (m - 1)
@@ -175,10 +179,8 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
         a = B_lo + (best_i - 1) * h
         root, groot, k = _brent(state, gamma, target, a, b, g_a, g_b, tol, p, ve, scratch)
         return root, target - groot, False, n + k
-    if min_i == 0 or min_i == m - 1:
-        # the closest grid stress is at a bound: saturate there, as the bisection does (Eq. 13)
-        return (B_lo if min_i == 0 else B_hi), target - g_min, True, n
-    # unreachable on the grid: golden-section on |g| around the best (interior) grid point
+    # no sign change on the grid: golden-section on |g| around the best grid point (a pair of roots
+    # inside one cell shows up on the way); at a bound, a coarser search of the adjacent cell
     lo = B_lo + max(min_i - 1, 0) * h
     hi = min(B_lo + (min_i + 1) * h, B_hi)
     best_B = B_lo + min_i * h if min_i < m - 1 else B_hi
@@ -187,7 +189,8 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     invphi = 0.6180339887498949
     g_ref = g_min
     B_ref = best_B
-    gtol = max(tol, 1e-4 * (B_hi - B_lo))
+    at_bound = min_i == 0 or min_i == m - 1
+    gtol = max(tol, (1e-3 if at_bound else 1e-4) * (B_hi - B_lo))
     x1 = hi - invphi * (hi - lo)
     x2 = lo + invphi * (hi - lo)
     s1 = _g(state, gamma, target, x1, p, ve, scratch)
@@ -200,7 +203,11 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
                 root, groot, k = _brent(state, gamma, target, a, b, fa, fb, tol, p, ve, scratch)
                 return root, target - groot, False, n + k
         if hi - lo <= gtol:
-            break
+            # a minimum that nearly touches zero (a kink of tau(B)) is refined to the field tolerance
+            if gtol > tol and min(abs(s1), abs(s2)) <= 1e-3 * max(1.0, abs(target)):
+                gtol = tol
+            else:
+                break
         if abs(s1) <= abs(s2):
             hi, x2, s2 = x2, x1, s1
             x1 = hi - invphi * (hi - lo)
@@ -216,7 +223,10 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
             best_abs = f
             best_B = x
     g_best = _g(state, gamma, target, best_B, p, ve, scratch)
-    return best_B, target - g_best, not _is_root(g_best, target), n + 1
+    # a minimum of |g| that touches zero (a kink of tau(B), e.g. where the slip rule starts) counts as
+    # reached when the stress is within REACH_RTOL of the target
+    reached = abs(g_best) <= REACH_RTOL * max(1.0, abs(target))
+    return best_B, target - g_best, not reached, n + 1
 
 
 @njit(cache=True, nogil=True)

@@ -90,11 +90,14 @@ def friction_update(state, gamma, tau_fmax, gamma_half):
     Rules
     -----
     * The direction is the sign of ``gamma - gamma_prev``; a zero increment keeps the old direction.
-    * When it differs from the stored direction (including the first motion), the reversal point
-      becomes the last committed point: ``gamma_s = gamma_prev``, ``tau_fs = tau_f_prev``.
-    * Field-drop rule (docs/interpretations.md, "friction after a field drop"): if
-      ``|tau_fs| > tau_fmax(B)`` the element slips, and the reversal stress is reduced to
-      ``sign(tau_fs) * tau_fmax(B)``. This keeps Eq. (2) finite and ``|tau_f| <= tau_fmax(B)``.
+    * Field-drop rule (docs/interpretations.md M4): if the stored ``|tau_fs| > tau_fmax(B)`` the element
+      slips, and the reversal stress is reduced to ``sign(tau_fs) * tau_fmax(B)``. This keeps Eq. (2)
+      finite and ``|tau_f| <= tau_fmax(B)``.
+    * When the direction differs from the stored one (including the first motion), the reversal point
+      becomes the last committed strain, with the friction stress of the old branch there *at the
+      present field*: ``gamma_s = gamma_prev``, ``tau_fs = tau_f(gamma_prev; old branch, B)``. At a constant
+      field this is the committed ``tau_f_prev``; when the field has changed it keeps tau_f continuous
+      in gamma (docs M4).
     """
     g_prev = state[0]
     s_prev = state[1]
@@ -105,16 +108,19 @@ def friction_update(state, gamma, tau_fmax, gamma_half):
         s = -1.0
     else:
         s = s_prev
-    if s != s_prev:
-        gamma_s = g_prev
-        tau_fs = state[4]
-    else:
-        gamma_s = state[2]
-        tau_fs = state[3]
+    gamma_s = state[2]
+    tau_fs = state[3]
     if tau_fs > tau_fmax:
         tau_fs = tau_fmax
     elif tau_fs < -tau_fmax:
         tau_fs = -tau_fmax
+    if s != s_prev:
+        # reversal at the last committed point: its friction stress on the old branch, at the present
+        # field (equal to the committed tau_f_prev when the field has not changed). This keeps tau_f
+        # continuous in gamma for a given field, so the step's equations always have a solution.
+        tau_rev, _ = friction_stress(g_prev, s_prev, gamma_s, tau_fs, tau_fmax, gamma_half)
+        gamma_s = g_prev
+        tau_fs = tau_rev
     tau_f, dtau = friction_stress(gamma, s, gamma_s, tau_fs, tau_fmax, gamma_half)
     return tau_f, dtau, s, gamma_s, tau_fs
 

@@ -1,0 +1,397 @@
+"""``msrubber reproduce``: the whole paper on built-in defaults, in one report.
+
+1. the fit on the shipped synthetic data (Sec. 2.2; Figs. 2-5);
+2. the inverse-model check (Sec. 3.1; Fig. 6);
+3. the H-infinity design (Sec. 3.2; Fig. 8);
+4. the ten simulations: five strategies on the bump and on the random road (Sec. 4; Tables 1-2,
+   Figs. 10-13), plus the spread of the random-road RMS values over further road seeds.
+
+Everything is seeded; the same command gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+import warnings
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .. import __version__
+from .._io import atomic_write_text
+from ..control import LTIPlant, closed_loop_frequency_response, closed_loop_hinf_norm, synthesize_sof_hinf
+from ..control.strategies import PAPER_STRATEGIES, paper_strategy
+from ..exceptions import InputError
+from ..identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv, shipped_data_path
+from ..inverse import inverse_check
+from ..materials import MSRubber
+from ..parameter_sets import get_parameter_set
+from ..roads import bump_road, random_road
+from ..simulation import METRICS, Simulation
+from ..vehicle import hinf_plant_matrices
+from . import reference as ref
+
+__all__ = ["Reproduction", "reproduce", "simulate_paper_cases"]
+
+TOL = 0.25  # deviations above 25 % are explained in the report
+
+
+@dataclass
+class Reproduction:
+    """Everything ``reproduce`` computed; ``write`` puts it in a folder."""
+
+    fit: object
+    inverse: object
+    design: object
+    paper_K_norm: float
+    K_used: tuple
+    gain: str
+    results: dict
+    spread: dict
+    timings: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+
+
+def simulate_paper_cases(K, bump_duration=5.0, random_seed=0, force_mode="linear+u", inverse_method="robust"):
+    """The ten simulations: ``{"bump": {strategy: result}, "random": {...}}``."""
+    material = MSRubber(get_parameter_set("wang2021-round3"))
+    roads = {"bump": bump_road(0.04, 5.0, 25.0, duration=bump_duration, dt=1e-3),
+             "random": random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=random_seed)}
+    out = {}
+    for rname, road in roads.items():
+        out[rname] = {}
+        for s in PAPER_STRATEGIES:
+            strat = paper_strategy(s, K=K, force_mode=force_mode)
+            out[rname][s] = Simulation(strat, road, material=material, inverse_method=inverse_method).run()
+    return out
+
+
+def _spread(K, seeds, force_mode, inverse_method):
+    """Random-road RMS over several seeds: {strategy: {metric: (mean, std, min, max)}}."""
+    material = MSRubber(get_parameter_set("wang2021-round3"))
+    vals = {s: {m: [] for m in METRICS} for s in PAPER_STRATEGIES}
+    for seed in seeds:
+        road = random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=int(seed))
+        for s in PAPER_STRATEGIES:
+            r = Simulation(paper_strategy(s, K=K, force_mode=force_mode), road, material=material,
+                           inverse_method=inverse_method).run()
+            for m in METRICS:
+                vals[s][m].append(r.rms[m])
+    return {s: {m: (float(np.mean(v)), float(np.std(v, ddof=1)), float(np.min(v)), float(np.max(v)))
+                for m, v in d.items()} for s, d in vals.items()}
+
+
+def reproduce(gain: str = "paper", seed: int = 0, spread_seeds: int = 10, force_mode: str = "linear+u",
+              inverse_method: str = "robust", progress: Callable[[str], None] | None = None) -> Reproduction:
+    """Run the whole chain. ``gain``: ``"paper"`` (the published K, default), ``"design"`` (our certified
+    design) or ``"lmi"`` (our coordinate-descent gain) for the hinf and active strategies."""
+    if gain not in ("paper", "design", "lmi"):
+        raise InputError(f"gain = {gain!r}; choose 'paper', 'design' or 'lmi'")
+    say = progress or (lambda msg: None)
+    timings = {}
+
+    t = time.perf_counter()
+    say("1/4 fitting the model to the shipped synthetic data (3 rounds + joint) ...")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        fit = fit_msrubber_least_squares(read_modulus_csv(shipped_data_path()), seed=seed)
+    timings["fit"] = time.perf_counter() - t
+    say(f"    joint relative error {fit.relative_error_percent['joint']:.3f} % ({timings['fit']:.1f} s)")
+
+    t = time.perf_counter()
+    say("2/4 inverse-model check (Fig. 6) ...")
+    inv = inverse_check(MSRubber(get_parameter_set("wang2021-round3")), seed=seed)
+    timings["inverse"] = time.perf_counter() - t
+    cl = inv.runs["closed_loop"]["robust"]
+    say(f"    closed loop: stress error {cl['stress_relative_rms_error']:.1e}, saturated "
+        f"{100 * cl['fraction_saturated']:.1f} % ({timings['inverse']:.1f} s)")
+
+    t = time.perf_counter()
+    say("3/4 H-infinity static output feedback design (alpha = 4, beta = 10) ...")
+    plant = LTIPlant(**hinf_plant_matrices(alpha=ref.HINF["alpha"], beta=ref.HINF["beta"]), name="quarter-car")
+    design = synthesize_sof_hinf(plant, seed=seed)
+    paper_norm = closed_loop_hinf_norm(plant, np.array([ref.HINF["K"]])).norm
+    timings["hinf"] = time.perf_counter() - t
+    say(f"    certified gamma {design.gamma:.4f} (paper 8.441; exact norm of the paper's K {paper_norm:.4f}) "
+        f"({timings['hinf']:.1f} s)")
+    K_used = {"paper": tuple(ref.HINF["K"]), "design": tuple(design.K.ravel()), "lmi": tuple(design.lmi_K.ravel())}[gain]
+
+    t = time.perf_counter()
+    say(f"4/4 ten simulations with the {gain} gain K = {[round(float(k), 1) for k in K_used]} ...")
+    results = simulate_paper_cases(K_used, random_seed=seed, force_mode=force_mode, inverse_method=inverse_method)
+    extra = {}
+    if gain == "paper":
+        extra = simulate_paper_cases(tuple(design.K.ravel()), random_seed=seed, force_mode=force_mode,
+                                     inverse_method=inverse_method)
+        extra = {r: {s: v for s, v in d.items() if s in ("hinf", "active")} for r, d in extra.items()}
+    alt_mode = "u" if force_mode == "linear+u" else "linear+u"
+    alt = simulate_paper_cases(K_used, random_seed=seed, force_mode=alt_mode, inverse_method=inverse_method)
+    spread = _spread(K_used, range(seed, seed + spread_seeds), force_mode, inverse_method) if spread_seeds > 1 else {}
+    timings["simulations"] = time.perf_counter() - t
+    say(f"    done ({timings['simulations']:.1f} s, including {spread_seeds} random-road seeds for the spread)")
+    return Reproduction(fit, inv, design, paper_norm, K_used, gain, results, spread, timings,
+                        {"seed": seed, "spread_seeds": spread_seeds, "force_mode": force_mode, "alt_force_mode": alt_mode,
+                         "inverse_method": inverse_method, "designed_gain_results": extra, "alt_force_results": alt})
+
+
+# ----------------------------------------------------------------------------------- conclusions
+def _order_ok(vals, order):
+    return all(vals[a] < vals[b] for a, b in zip(order, order[1:]))
+
+
+def conclusions(tables: dict) -> list[tuple[str, bool, str]]:
+    """Section 4's qualitative claims, checked on ``tables[road][strategy][metric]``."""
+    b, r = tables["bump"], tables["random"]
+    acc_b = {s: b[s]["body_acceleration"] for s in b}
+    out = []
+    order = ("active", "hinf", "skyhook", "passive-off", "passive-on")
+    out.append(("Bump: body acceleration active < hinf < skyhook < passive-off < passive-on", _order_ok(acc_b, order),
+                " < ".join(f"{s} {acc_b[s]:.3g}" for s in sorted(acc_b, key=acc_b.get))))
+    sd = {s: b[s]["suspension_deflection"] for s in b}
+    ok = all(sd[s] < min(sd["passive-on"], sd["passive-off"]) for s in ("hinf", "skyhook", "active"))
+    out.append(("Bump: hinf, skyhook and active reduce suspension deflection below both passive cases", ok,
+                ", ".join(f"{s} {sd[s]:.3g}" for s in sd)))
+    acc_r = {s: r[s]["body_acceleration"] for s in r}
+    out.append(("Random: hinf has lower body acceleration than both passive cases",
+                acc_r["hinf"] < min(acc_r["passive-on"], acc_r["passive-off"]),
+                ", ".join(f"{s} {acc_r[s]:.3g}" for s in acc_r)))
+    sdr = {s: r[s]["suspension_deflection"] for s in r}
+    tdr = {s: r[s]["tire_deflection"] for s in r}
+    ok = (max(acc_r, key=acc_r.get) == "passive-on" and min(sdr, key=sdr.get) == "passive-on"
+          and min(tdr, key=tdr.get) == "passive-on")
+    out.append(("Random: passive-on has the largest body acceleration but the smallest suspension and tire deflections",
+                ok, f"largest acc: {max(acc_r, key=acc_r.get)}; smallest susp.: {min(sdr, key=sdr.get)}; smallest tire: "
+                f"{min(tdr, key=tdr.get)}"))
+    out.append(("Random: hinf beats skyhook on body acceleration (text; Table 2 says the opposite)",
+                acc_r["hinf"] < acc_r["skyhook"], f"hinf {acc_r['hinf']:.3g}, skyhook {acc_r['skyhook']:.3g}"))
+    return out
+
+
+def _paper_tables():
+    return {"bump": {s: dict(zip(ref.METRIC_ORDER, v)) for s, v in ref.TABLE1.items()},
+            "random": {s: dict(zip(ref.METRIC_ORDER, v)) for s, v in ref.TABLE2.items()}}
+
+
+def _our_tables(results):
+    return {road: {s: res.rms for s, res in d.items()} for road, d in results.items()}
+
+
+# ----------------------------------------------------------------------------------- explanations
+def _explain(road, strategy, metric, ours, paper, spread) -> str:
+    if road == "random" and strategy in ("active", "skyhook") and metric == "body_acceleration":
+        return ("the paper's value is about 10x below every other body acceleration of Table 2 (and, for skyhook, "
+                "contradicts the paper's text, which ranks hinf above skyhook); we take it as an error in Table 2")
+    parts = []
+    if road == "random" and spread:
+        mean, std, lo, hi = spread[strategy][metric]
+        inside = lo <= paper <= hi
+        parts.append(f"the paper simulates one road realisation of unknown seed; over our seeds this RMS ranges "
+                     f"{lo:.3g}-{hi:.3g} (mean {mean:.3g}, std {std:.2g}), and the paper's value is "
+                     f"{'inside' if inside else 'outside'} that range")
+    if road == "bump":
+        parts.append("the record length of Table 1 is not stated (we use 5 s, docs S4); RMS values scale with it")
+    if strategy in ("hinf", "active"):
+        parts.append("the gain and the force law of the H-infinity strategies (docs S3, H4) shape these responses")
+    if strategy in ("passive-on", "passive-off", "skyhook"):
+        parts.append("the device force comes from the round-3 model at strain amplitudes and frequencies beyond the "
+                     "fitted grid, and the paper's treatment of a changing field is unstated (docs M4)")
+    return "; ".join(parts)
+
+
+# ----------------------------------------------------------------------------------- report
+def _interpretation_entries() -> list[tuple[str, str]]:
+    text = (resources.files("msrubber") / "data" / "interpretations.md").read_text(encoding="utf-8")
+    entries = []
+    for block in re.split(r"\n(?=### )", text):
+        if not block.startswith("### "):
+            continue
+        title = block.splitlines()[0][4:].strip()
+        block = re.split(r"\n#", block)[0]
+        m = re.search(r"- \*\*Effect[^*]*:\*\*(.*?)(?=\n- \*\*|\Z)", block, re.S)
+        effect = " ".join(m.group(1).split()) if m else "see docs/interpretations.md"
+        entries.append((title, effect))
+    return entries
+
+
+def _fmt(v):
+    return f"{v:.4g}"
+
+
+def write(rep: Reproduction, out_dir) -> Path:
+    """Write report.md, the tables (CSV), the figures (PNG) and the time series into ``out_dir``."""
+    from ..plotting import (plot_fields, plot_force_deflection, plot_frequency_responses, plot_inverse_check,
+                            plot_responses)
+
+    d = Path(out_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "timeseries").mkdir(exist_ok=True)
+    figs = {}
+    # --- figures
+    for p in rep.fit.plot(d):
+        figs[p.name] = p
+    plot_inverse_check(rep.inverse, d / "fig06_inverse_model.png")
+    plant = LTIPlant(**hinf_plant_matrices(alpha=ref.HINF["alpha"], beta=ref.HINF["beta"]))
+    f = np.geomspace(0.1, 100.0, 400)
+    K = np.array([rep.K_used])
+    ol = closed_loop_frequency_response(plant, np.zeros_like(K), f)
+    clr = closed_loop_frequency_response(plant, K, f)
+    labels = ["body_acceleration", "suspension_deflection", "tire_deflection"]
+    unweight = [1.0, 1.0 / ref.HINF["alpha"], 1.0 / ref.HINF["beta"]]
+    cols = {"frequency_Hz": f}
+    for i, lab in enumerate(labels):
+        cols[f"open_{lab}"] = np.abs(ol[i, 0]) * unweight[i]
+        cols[f"closed_{lab}"] = np.abs(clr[i, 0]) * unweight[i]
+    plot_frequency_responses(cols, labels, d / "fig08_frequency_responses.png",
+                             title=f"{rep.gain} gain K = {[round(float(k), 1) for k in rep.K_used]}")
+    plot_responses(rep.results["bump"], d / "fig10_bump_responses.png", title="bump (Eq. 48)", t_max=2.0)
+    plot_force_deflection({"hinf": rep.results["bump"]["hinf"], "active": rep.results["bump"]["active"]},
+                          d / "fig11_force_deflection.png", title="bump: force against suspension deflection")
+    plot_responses(rep.results["random"], d / "fig12_random_responses.png", title="random road (Eq. 49)")
+    plot_fields({"hinf": rep.results["random"]["hinf"], "skyhook": rep.results["random"]["skyhook"]},
+                d / "fig13_fields.png", title="random road: field against time")
+    for road, res in rep.results.items():
+        for s, r in res.items():
+            r.to_csv(d / "timeseries" / f"{road}_{s}.csv")
+
+    ours = _our_tables(rep.results)
+    paper = _paper_tables()
+    # --- tables as CSV
+    for road, name in (("bump", "table1_bump_rms.csv"), ("random", "table2_random_rms.csv")):
+        lines = ["strategy,metric,paper,ours,ratio,peak_ours"]
+        for s in PAPER_STRATEGIES:
+            for m in METRICS:
+                pv, ov = paper[road][s][m], ours[road][s][m]
+                lines.append(f"{s},{m},{pv!r},{ov!r},{ov / pv!r},{rep.results[road][s].peak[m]!r}")
+        atomic_write_text(d / name, "\n".join(lines) + "\n")
+    par_lines = ["parameter,paper,ours,ratio,standard_error,ci95_low,ci95_high"]
+    fitted = rep.fit.parameters.to_dict()
+    for k, pv in {**ref.ROUND2, "tau_fmax0": ref.ROUND1["tau_fmax0"], "gamma_half0": ref.ROUND1["gamma_half0"],
+                  **ref.ROUND3}.items():
+        lo, hi = rep.fit.ci95[k]
+        par_lines.append(f"{k},{pv!r},{fitted[k]!r},{fitted[k] / pv!r},{rep.fit.standard_errors[k]!r},{lo!r},{hi!r}")
+    atomic_write_text(d / "parameters.csv", "\n".join(par_lines) + "\n")
+    hinf_out = {"gamma": rep.design.gamma, "K": rep.design.K.ravel().tolist(), "lmi_gamma": rep.design.lmi_gamma,
+                "lmi_K": rep.design.lmi_K.ravel().tolist(), "paper_gamma": ref.HINF["gamma"], "paper_K": list(ref.HINF["K"]),
+                "paper_K_norm": rep.paper_K_norm, "K_used_in_simulations": list(rep.K_used), "gain": rep.gain}
+    atomic_write_text(d / "hinf.json", json.dumps(hinf_out, indent=2) + "\n")
+
+    # --- report
+    L = [f"# msrubber reproduction of Wang et al. (2021)", "",
+         f"{ref.SOURCE}. Generated by msrubber {__version__} with `msrubber reproduce` (seed {rep.options['seed']}). "
+         f"Ratios are ours / paper; deviations above {int(TOL * 100)} % are marked **and explained**.", "",
+         "Run time: " + ", ".join(f"{k} {v:.1f} s" for k, v in rep.timings.items()) + ".", ""]
+    # 1 fit
+    L += ["## 1. Parameter identification (Sec. 2.2, Figs. 2-5)", "",
+          "The paper's measurements are not published; the fit runs on the shipped synthetic data set, generated "
+          "from the paper's round-2/3 parameters with 2 % noise. Recovering the paper's parameters is therefore a "
+          "consistency check of the identification, not a re-analysis of the measurements.", "",
+          "| parameter | paper | ours (joint) | ratio | 95 % interval |", "|---|---|---|---|---|"]
+    for line in par_lines[1:]:
+        k, pv, ov, ratio, se, lo, hi = line.split(",")
+        flag = " **!**" if abs(float(ratio) - 1) > TOL else ""
+        L.append(f"| {k} | {_fmt(float(pv))} | {_fmt(float(ov))} | {float(ratio):.3f}{flag} | "
+                 f"[{_fmt(float(lo))}, {_fmt(float(hi))}] |")
+    L += ["", "Round 1 (fractional element, zero field): ours " + ", ".join(
+        f"{k} = {_fmt(v)}" for k, v in rep.fit.to_dict()["fractional_round1"].items()) + "; paper " +
+        ", ".join(f"{k} = {_fmt(v)}" for k, v in ref.ROUND1.items()) + ". Round 1 differs because the synthetic data "
+        "come from the Maxwell model, which the fractional element cannot represent (docs F3).", "",
+        "| relative error [%] | paper | ours |", "|---|---|---|"]
+    for k in ("round1", "round2", "round3", "joint"):
+        pv = ref.RELATIVE_ERROR_PERCENT.get(k)
+        L.append(f"| {k} | {pv if pv is not None else '-'} | {rep.fit.relative_error_percent[k]:.3f} |")
+    L += ["", "Our relative error is defined in docs F1; the paper does not define its own, and its data are real "
+          "measurements, so the numbers are not comparable one to one.", "",
+          "![fit, all fields](fit_all_fields.png)", "", "![fit, zero field](fit_zero_field.png)", ""]
+    # 2 inverse
+    L += ["## 2. Inverse model (Sec. 3.1, Fig. 6)", "", "| mode | method | stress error (unsaturated) | saturated | "
+          "missed reachable | field RMS error [T] | evaluations/solve |", "|---|---|---|---|---|---|---|"]
+    for mode, runs in rep.inverse.runs.items():
+        for mth, r in runs.items():
+            L.append(f"| {mode} | {mth} | {r['stress_relative_rms_error']:.2e} | {100 * r['fraction_saturated']:.1f} % | "
+                     f"{100 * r['fraction_missed_reachable']:.2f} % | {r['field_rms_error_T']:.3f} | "
+                     f"{r['mean_evaluations']:.1f} |")
+    L += ["", "The paper shows the overlap of target and predicted stress (Fig. 6); ours holds to the solver tolerance "
+          "where the target is reachable. The field is not always recoverable (docs I4).", "",
+          "![inverse model](fig06_inverse_model.png)", ""]
+    # 3 hinf
+    L += ["## 3. H-infinity static output feedback (Sec. 3.2, Fig. 8)", "",
+          "| quantity | paper | ours | ratio |", "|---|---|---|---|",
+          f"| gamma (certified exact norm) | 8.441 | {rep.design.gamma:.4f} | {rep.design.gamma / 8.441:.4f} |",
+          f"| exact norm of the paper's K | 8.441 (claimed) | {rep.paper_K_norm:.4f} | {rep.paper_K_norm / 8.441:.4f} |",
+          f"| LMI coordinate descent bound | - | {rep.design.lmi_gamma:.4f} | - |",
+          f"| K1 [N/m] | 8945.9 | {rep.design.K.ravel()[0]:.1f} | {rep.design.K.ravel()[0] / 8945.9:.3f} **!** |",
+          f"| K2 [N s/m] | 2952.2 | {rep.design.K.ravel()[1]:.1f} | {rep.design.K.ravel()[1] / 2952.2:.3f} **!** |", "",
+          f"Our certified gamma {rep.design.gamma:.4f} is below the paper's 8.441, with a gain in a different basin of "
+          "this non-convex problem (docs H4); our LMI stage alone ends next to the paper's gain "
+          f"(K = {[round(float(k), 1) for k in rep.design.lmi_K.ravel()]}, exact norm {rep.design.lmi_exact_gamma:.4f}). "
+          "The paper's K has exact norm 8.473 > 8.441 (docs H2); its measured outputs are the text's (docs H1).", "",
+          f"Simulations below use the **{rep.gain}** gain K = {[round(float(k), 1) for k in rep.K_used]}.", "",
+          "![frequency responses](fig08_frequency_responses.png)", ""]
+    # 4 tables
+    spread = rep.spread
+    for road, title, fig in (("bump", "Table 1: RMS under the bump (Sec. 4.2)", "fig10_bump_responses.png"),
+                             ("random", "Table 2: RMS under the random road (Sec. 4.3)", "fig12_random_responses.png")):
+        L += [f"## 4{'a' if road == 'bump' else 'b'}. {title}", "",
+              "| strategy | metric | paper | ours | ratio |" + (" seeds: mean ± std |" if road == "random" and spread else ""),
+              "|---|---|---|---|---|" + ("---|" if road == "random" and spread else "")]
+        notes = []
+        for s in PAPER_STRATEGIES:
+            for m in METRICS:
+                pv, ov = paper[road][s][m], ours[road][s][m]
+                ratio = ov / pv
+                flag = ""
+                if abs(ratio - 1) > TOL:
+                    notes.append(f"- **{s}, {m}** (ratio {ratio:.2f}): {_explain(road, s, m, ov, pv, spread)}.")
+                    flag = f" **!{len(notes)}**"
+                row = f"| {s} | {m} | {_fmt(pv)} | {_fmt(ov)} | {ratio:.2f}{flag} |"
+                if road == "random" and spread:
+                    mean, std, _, _ = spread[s][m]
+                    row += f" {_fmt(mean)} ± {std:.2g} |"
+                L.append(row)
+        if notes:
+            L += ["", "Deviations above 25 %:", ""] + [f"{i}. {n[2:]}" for i, n in enumerate(notes, 1)]
+        L += ["", f"![{road} responses]({fig})", ""]
+    L += ["![force against deflection](fig11_force_deflection.png)", "", "![fields](fig13_fields.png)", ""]
+    extra = rep.options.get("designed_gain_results") or {}
+    if extra:
+        L += ["### The same strategies with our designed gain", "",
+              f"K = {[round(float(k), 1) for k in rep.design.K.ravel()]} (certified gamma {rep.design.gamma:.4f}).", "",
+              "| road | strategy | body acceleration | suspension deflection | tire deflection |", "|---|---|---|---|---|"]
+        for road, dd in extra.items():
+            for s, r in dd.items():
+                L.append(f"| {road} | {s} | " + " | ".join(_fmt(r.rms[m]) for m in METRICS) + " |")
+        L.append("")
+    alt = rep.options["alt_force_results"]
+    L += [f"### Force law of the hinf strategy (docs S3)", "",
+          f"Default `{rep.options['force_mode']}`; with `{rep.options['alt_force_mode']}` instead:", "",
+          "| road | body acceleration | suspension deflection | tire deflection |", "|---|---|---|---|"]
+    for road in ("bump", "random"):
+        L.append(f"| {road} | " + " | ".join(f"{_fmt(alt[road]['hinf'].rms[m])} ({alt[road]['hinf'].rms[m] / ours[road]['hinf'][m]:.2f}x)"
+                                              for m in METRICS) + " |")
+    L.append("")
+    # 5 conclusions
+    L += ["## 5. The conclusions of Section 4", "", "| claim | holds in ours | holds in the paper's tables | ours |",
+          "|---|---|---|---|"]
+    pc = {c[0]: c[1] for c in conclusions(paper)}
+    mean_tables = None
+    if spread:
+        mean_tables = {"bump": ours["bump"], "random": {s: {m: spread[s][m][0] for m in METRICS} for s in spread}}
+        mc = {c[0]: c[1] for c in conclusions(mean_tables)}
+    for claim, ok, detail in conclusions(ours):
+        extra_txt = f" (seed mean: {'yes' if mc[claim] else 'no'})" if spread and claim.startswith("Random") else ""
+        L.append(f"| {claim} | {'yes' if ok else '**no**'}{extra_txt} | {'yes' if pc[claim] else 'no'} | {detail} |")
+    L += ["", "Where a claim fails in ours, the table row above shows by how much; differences between strategies of a "
+          "few percent are within the seed-to-seed spread of the random road.", ""]
+    # 6 interpretations
+    L += ["## 6. Interpretations of the paper and their effect", "",
+          "Each decision is argued in docs/interpretations.md.", ""]
+    for title, effect in _interpretation_entries():
+        L.append(f"- **{title}** — {effect}")
+    L.append("")
+    atomic_write_text(d / "report.md", "\n".join(L))
+    return d / "report.md"

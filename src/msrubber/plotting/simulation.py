@@ -1,0 +1,72 @@
+"""Figures 10-13 of the paper: responses against time, force against deflection, field against time."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._io import atomic_path
+from .modulus import _pyplot
+
+_LABELS = {"body_acceleration": "body acceleration [m/s²]", "suspension_deflection": "suspension deflection [m]",
+           "tire_deflection": "tire deflection [m]"}
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+
+
+def plot_responses(results: dict, path, title: str = "", t_max: float | None = None):
+    """Body acceleration, suspension and tire deflection against time, one line per strategy."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for name, res in results.items():
+        sel = slice(None) if t_max is None else res.time_s <= t_max
+        for ax, m in zip(axes, _LABELS):
+            ax.plot(res.time_s[sel], getattr(res, m)[sel], lw=1, label=name)
+    for ax, m in zip(axes, _LABELS):
+        ax.set_ylabel(_LABELS[m])
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=len(results))
+    axes[-1].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_force_deflection(results: dict, path, title: str = ""):
+    """Figure 11: device force (or desired force) against suspension deflection."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    for name, res in results.items():
+        ax.plot(res.suspension_deflection[1:], res.rubber_force[1:], lw=1, label=f"{name}: applied force")
+        if np.any(np.isfinite(res.desired_force)):
+            ax.plot(res.suspension_deflection[1:], res.desired_force[1:], lw=0.8, ls="--", label=f"{name}: desired force")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("suspension deflection z_s - z_t [m]")
+    ax.set_ylabel("force [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_fields(results: dict, path, title: str = "", t_max: float | None = None):
+    """Figure 13: the field against time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(results), 1, figsize=(9, 2.6 * len(results)), sharex=True, squeeze=False)
+    for ax, (name, res) in zip(axes[:, 0], results.items()):
+        sel = slice(None) if t_max is None else res.time_s <= t_max
+        ax.plot(res.time_s[sel], res.field_T[sel], lw=0.8)
+        ax.set_ylabel(f"{name}: B [T]")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)
