@@ -517,6 +517,8 @@ def _gain(gain: str, seed: int):
               help="Inverse model of the hinf strategy.")
 @click.option("--tangent", type=click.Choice(["analytic", "fd"]), default="analytic", show_default=True,
               help="Newton tangent of the rubber force: from the material kernel or by finite differences.")
+@click.option("--newton-tol", type=float, default=1e-3, show_default=True, help="Newton residual tolerance [N].")
+@click.option("--newton-max", type=int, default=30, show_default=True, help="Newton iterations per step.")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Time series CSV: time_s, road_m, body_acceleration_m_s2, suspension_deflection_m, "
                    "tire_deflection_m, field_T, rubber_force_N, desired_force_N.")
@@ -525,7 +527,7 @@ def _gain(gain: str, seed: int):
               help="One JSON object: rms and peak (body_acceleration, suspension_deflection, tire_deflection), "
                    "compute_time_s, newton_iterations.")
 def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed, params, gain, force_mode,
-             inverse_method, tangent, out, plot, as_json):
+             inverse_method, tangent, newton_tol, newton_max, out, plot, as_json):
     """Simulate the quarter car with the MS-rubber suspension (Newmark-beta with Newton, Sec. 4.1)."""
     from .control.strategies import paper_strategy
     from .materials import MSRubber
@@ -535,7 +537,7 @@ def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed,
     K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
     strat = paper_strategy(strategy, K=K, force_mode=force_mode)
     res = Simulation(strat, rd, material=MSRubber(_load_params(params, "maxwell")), inverse_method=inverse_method,
-                     integrator=IntegratorOptions(tangent=tangent)).run()
+                     integrator=IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent)).run()
     if out:
         res.to_csv(out)
     if plot:

@@ -101,7 +101,7 @@ class SimulationResult:
         from ._io import atomic_write_text
 
         cols = self.columns()
-        lines = [f"# msrubber simulation: strategy {self.strategy}, road {self.road_kind}", ",".join(cols)]
+        lines = [",".join(cols)]
         arr = np.column_stack(list(cols.values()))
         lines += [",".join(repr(float(v)) for v in row) for row in arr]
         atomic_write_text(path, "\n".join(lines) + "\n")

@@ -34,14 +34,14 @@ VEHICLE_LAYOUT = ("m_s", "m_t", "k_s", "c_s", "k_t", "force_per_stress", "strain
 STRATEGY_LAYOUT = ("B_const", "B_on", "B_lo", "B_hi", "k_lin", "force_mode", "sky_c")
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _control_force(Kc, q0, q1, v0, v1, zg):
     """u = K C x over the extended state x = [z_s - z_t, z_t - z_g, dz_s/dt, dz_t/dt] (Eq. 26);
     ``Kc`` is the gain times C (length 4); q = [z_t, z_s - z_t]."""
     return Kc[0] * q1 + Kc[1] * (q0 - zg) + Kc[2] * (v0 + v1) + Kc[3] * v0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_method, inv_tol, inv_grid,
                     newton_tol, newton_max, fd_tangent, paper_start):
     """Simulate the quarter car over the road samples ``zg[k]`` at ``t = k dt``.

@@ -27,7 +27,7 @@ from ..exceptions import ConvergenceError, InputError
 __all__ = ["newmark_kinematics", "newmark_acceleration", "newmark_correct", "solve_newmark", "NewmarkResult"]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def newmark_kinematics(q_prev, v_prev, a_prev, a_new, dt):
     """Average-acceleration position and velocity at the end of a step, for a trial ``a_new``."""
     q = q_prev + dt * v_prev + 0.25 * dt * dt * (a_prev + a_new)
@@ -35,13 +35,13 @@ def newmark_kinematics(q_prev, v_prev, a_prev, a_new, dt):
     return q, v
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def newmark_acceleration(q, q_prev, v_prev, a_prev, dt):
     """The acceleration at the end of a step that reaches position ``q`` (inverse of the rule above)."""
     return 4.0 / (dt * dt) * (q - q_prev - dt * v_prev) - a_prev
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def newmark_correct(q, v, a, dq, dt):
     """Eqs. (44)-(46): a Newton correction that keeps the Newmark relations."""
     return q + dq, v + (2.0 / dt) * dq, a + (4.0 / (dt * dt)) * dq
@@ -59,7 +59,7 @@ class NewmarkResult:
 
 
 def solve_newmark(mass: np.ndarray, residual: Callable, jacobian: Callable, q0, v0, dt: float, n_steps: int,
-                  tol: float = 1e-3, max_iter: int = 25) -> NewmarkResult:
+                  tol: float = 1e-3, max_iter: int = 25, on_step: Callable | None = None) -> NewmarkResult:
     """Integrate ``residual(t, q, v, a) = 0`` (``R = M a + f_int(q, v) - f_ext(t)``) over ``n_steps``.
 
     Parameters
@@ -75,6 +75,9 @@ def solve_newmark(mass: np.ndarray, residual: Callable, jacobian: Callable, q0, 
         Initial state; the initial acceleration solves ``residual(0, q0, v0, a0) = 0``.
     tol : float
         Convergence tolerance on ``max |R|`` [N].
+    on_step : callable, optional
+        ``on_step(k, q, v, a)`` after step k has converged: the place to commit history variables
+        (the last ``residual`` call of the step was at the converged point).
 
     Raises
     ------
@@ -107,4 +110,6 @@ def solve_newmark(mass: np.ndarray, residual: Callable, jacobian: Callable, q0, 
             q, v, a = newmark_correct(q, v, a, dq, dt)
             total += 1
         Q[k], V[k], A[k] = q, v, a
+        if on_step is not None:
+            on_step(k, q, v, a)
     return NewmarkResult(T, Q, V, A, total)

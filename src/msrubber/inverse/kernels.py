@@ -20,7 +20,7 @@ from ..materials.kernels import friction_elastic_step_into, maxwell_coefficients
 __all__ = ["bisection_field", "robust_field", "solve_batch", "closed_loop_path", "count_sign_changes"]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _g(state, gamma, target, B, p, ve, scratch):
     """Eq. (12): g(B) = tau_needed - f(gamma, B); ``ve`` is the (field-independent) Maxwell stress."""
     s, _ = friction_elastic_step_into(state, gamma, B, p, scratch)
@@ -31,13 +31,13 @@ def _g(state, gamma, target, B, p, ve, scratch):
 REACH_RTOL = 1e-5
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _is_root(gv, target):
     """A residual at rounding level counts as an exact match (1e-9 of the target, at least 1e-9 Pa)."""
     return abs(gv) <= 1e-9 * max(1.0, abs(target))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def bisection_field(state, gamma, target, B_lo, B_hi, tol, p, ve, scratch):
     """The paper's bisection, Eqs. (12)-(18).
 
@@ -73,7 +73,7 @@ def bisection_field(state, gamma, target, B_lo, B_hi, tol, p, ve, scratch):
     return hi, target - g_hi, False, n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _brent(state, gamma, target, a, b, fa, fb, tol, p, ve, scratch):
     """Brent's bracketed root finder (Brent 1973, 'zeroin') on g over [a, b] with fa*fb < 0.
 
@@ -126,7 +126,7 @@ def _brent(state, gamma, target, a, b, fa, fb, tol, p, ve, scratch):
     return b, fb, n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, scratch):
     """Every sign change of g on a uniform grid of ``n_grid`` fields, then Brent on one bracket.
 
@@ -229,7 +229,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     return best_B, target - g_best, not reached, n + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def solve_into(method, state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, decay, gain, scratch):
     """Dispatch: ``method`` 0 = bisection, 1 = robust. ``scratch`` needs 5 entries."""
     ve = maxwell_stress(state, gamma, decay, gain)
@@ -238,7 +238,7 @@ def solve_into(method, state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p,
     return robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, scratch)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def solve_batch(method, states, gammas, targets, B_lo, B_hi, tol, n_grid, B_prevs, dt, p, G, eta, exact,
                 out_B, out_stress, out_sat, out_evals):
     """Independent inverse solves over the rows of ``states`` (states are not modified)."""
@@ -253,7 +253,7 @@ def solve_batch(method, states, gammas, targets, B_lo, B_hi, tol, n_grid, B_prev
         out_evals[k] = n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def closed_loop_path(method, gammas, targets, dts, B_lo, B_hi, tol, n_grid, p, G, eta, exact, state0):
     """Inverse model along a strain history whose state is driven by the fields it finds.
 
@@ -287,7 +287,7 @@ def closed_loop_path(method, gammas, targets, dts, B_lo, B_hi, tol, n_grid, p, G
     return out_B, out_s, out_sat, out_n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def count_sign_changes(state, gamma, target, B_lo, B_hi, n, p, decay, gain, scratch):
     """Sign changes of g on a dense grid of ``n`` fields, and the smallest |g| seen (for reachability)."""
     ve = maxwell_stress(state, gamma, decay, gain)

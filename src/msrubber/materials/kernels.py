@@ -46,7 +46,7 @@ __all__ = [
 N_FRICTION_STATE = 5
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def field_dependent(p, B):
     """Field-dependent (mu_e [Pa], tau_fmax [Pa], gamma_half [-]) by Eqs. (8)-(10)."""
     t = math.tanh(B / p[3])
@@ -57,7 +57,7 @@ def field_dependent(p, B):
     return mu_e, tau_fmax, gamma_half
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def friction_stress(gamma, s, gamma_s, tau_fs, tau_fmax, gamma_half):
     """Berg's smooth friction stress, Eq. (2), and its tangent d tau_f / d gamma.
 
@@ -81,7 +81,7 @@ def friction_stress(gamma, s, gamma_s, tau_fs, tau_fmax, gamma_half):
     return tau_fs + x * num / den, slope0 * r * r
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def friction_update(state, gamma, tau_fmax, gamma_half):
     """Reversal-point bookkeeping plus Eq. (2).
 
@@ -125,7 +125,7 @@ def friction_update(state, gamma, tau_fmax, gamma_half):
     return tau_f, dtau, s, gamma_s, tau_fs
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def maxwell_coefficients(G, eta, dt, exact):
     """Per-element (decay, increment gain) of the recursive Maxwell update.
 
@@ -147,7 +147,7 @@ def maxwell_coefficients(G, eta, dt, exact):
     return decay, gain
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def friction_elastic_step_into(state, gamma, B, p, out):
     """Elastic + friction part of one step; writes the first 5 state entries of ``out``.
 
@@ -163,13 +163,13 @@ def friction_elastic_step_into(state, gamma, B, p, out):
     return mu_e * gamma + tau_f, mu_e + dtau
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def maxwell_element(tau_prev, dg, decay, gain):
     """Eq. (6) (see docs/interpretations.md M2): one Maxwell element's stress after a strain step [Pa]."""
     return decay * tau_prev + gain * dg
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def maxwell_stress(state, gamma, decay, gain):
     """Total stress of the Maxwell elements after a step to ``gamma`` (independent of the field) [Pa]."""
     dg = gamma - state[0]
@@ -179,7 +179,7 @@ def maxwell_stress(state, gamma, decay, gain):
     return acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def step_coeffs_into(state, gamma, B, p, decay, gain, out):
     """One step of the Maxwell model with precomputed coefficients (see :func:`step_into`)."""
     stress, tangent = friction_elastic_step_into(state, gamma, B, p, out)
@@ -193,7 +193,7 @@ def step_coeffs_into(state, gamma, B, p, decay, gain, out):
     return stress, tangent
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def step_into(state, gamma, B, dt, p, G, eta, exact, out):
     """One step of the full model with N Maxwell elements.
 
@@ -222,7 +222,7 @@ def step_into(state, gamma, B, dt, p, G, eta, exact, out):
     return step_coeffs_into(state, gamma, B, p, decay, gain, out)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def step_batch(states, gammas, Bs, dt, p, G, eta, exact, out_states, out_stress, out_tangent):
     """:func:`step_into` over many independent states (rows of ``states``)."""
     decay, gain = maxwell_coefficients(G, eta, dt, exact)
@@ -232,7 +232,7 @@ def step_batch(states, gammas, Bs, dt, p, G, eta, exact, out_states, out_stress,
         out_tangent[k] = t
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_path(gammas, Bs, dt, p, G, eta, exact, state0):
     """Stress along a strain path ``gammas[k]`` at ``t = (k+1) dt`` with fields ``Bs[k]``.
 
@@ -251,7 +251,7 @@ def simulate_path(gammas, Bs, dt, p, G, eta, exact, state0):
 
 
 # ---------------------------------------------------------------------------------- fractional
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def gl_weights(a, n):
     """Grünwald-Letnikov weights ``w_j = (-1)^j binom(a, j)``, j = 0..n-1 (``w_0 = 1``)."""
     w = np.empty(n)
@@ -263,7 +263,7 @@ def gl_weights(a, n):
     return w
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def gl_history_sum(history, n, w, memory):
     """``sum_{j=1}^{min(n, memory)} w_j history[n-j]`` (the part of Eq. (5) fixed by the past).
 
@@ -276,7 +276,7 @@ def gl_history_sum(history, n, w, memory):
     return acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_fractional_path(gammas, Bs, dt, p, a, b, memory, state0):
     """Elastic + fractional (Grünwald-Letnikov) + friction along a strain path from rest.
 
@@ -300,7 +300,7 @@ def simulate_fractional_path(gammas, Bs, dt, p, a, b, memory, state0):
     return stress, cur
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_states(gammas, Bs, dt, p, G, eta, exact, state0):
     """Like :func:`simulate_path`, but also returns every committed state: ``states[k]`` is the state
     *before* step k (``states[0] = state0``, ``states[n]`` the final one)."""

@@ -58,7 +58,7 @@ class RoadProfile:
         """Write ``time_s, elevation_m`` (atomically)."""
         from .._io import atomic_write_text
 
-        lines = [f"# road profile: {self.kind}; {self.description}", "time_s,elevation_m"]
+        lines = ["time_s,elevation_m"]
         lines += [f"{t!r},{z!r}" for t, z in zip(self.time_s.tolist(), self.elevation_m.tolist())]
         atomic_write_text(path, "\n".join(lines) + "\n")
 

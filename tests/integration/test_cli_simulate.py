@@ -1,0 +1,93 @@
+"""``msrubber road``, ``msrubber simulate`` and ``msrubber reproduce``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "msrubber", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_road_random_and_bump(tmp_path):
+    out = tmp_path / "r.csv"
+    r = run("road", "--kind", "random", "--class", "C", "--speed-kmh", "80", "--duration", "2", "--seed", "3",
+            "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    data = np.genfromtxt(out, delimiter=",", names=True, comments="#")
+    assert data.dtype.names == ("time_s", "elevation_m") and data.size == 2001
+    r = run("road", "--kind", "bump", "--out", str(tmp_path / "b.csv"), "--duration", "1")
+    assert r.returncode == 0
+
+
+def test_simulate_json_csv_plot(tmp_path):
+    csv, png = tmp_path / "ts.csv", tmp_path / "p.png"
+    r = run("simulate", "--road", "random", "--strategy", "hinf", "--duration", "1", "--json", "--out", str(csv),
+            "--plot", str(png))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("rms", "peak"):
+        assert set(out[key]) >= {"body_acceleration", "suspension_deflection", "tire_deflection"}
+    assert out["compute_time_s"] > 0 and out["newton_iterations"] >= 0
+    header = csv.read_text().splitlines()[0]
+    assert header == ("time_s,road_m,body_acceleration_m_s2,suspension_deflection_m,tire_deflection_m,field_T,"
+                      "rubber_force_N,desired_force_N")
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_profile_file(tmp_path):
+    prof = tmp_path / "prof.csv"
+    run("road", "--kind", "bump", "--duration", "1", "--out", str(prof))
+    a = json.loads(run("simulate", "--road", str(prof), "--strategy", "passive-off", "--json").stdout)
+    b = json.loads(run("simulate", "--road", "bump", "--duration", "1", "--strategy", "passive-off", "--json").stdout)
+    assert a["rms"] == pytest.approx(b["rms"], rel=1e-9)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("--dt", "0"), "dt"),
+    (("--duration", "-1"), "duration"),
+    (("--strategy", "magic"), "magic"),
+    (("--road", "missing.csv"), "missing.csv"),
+])
+def test_simulate_bad_input(tmp_path, args, needle):
+    out = tmp_path / "o.csv"
+    r = run("simulate", *args, "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 2 and needle in r.stderr and r.stderr.count("\n") == 1
+    assert "Traceback" not in r.stderr and not out.exists()
+
+
+def test_simulate_malformed_profile_and_newton_failure(tmp_path):
+    prof = tmp_path / "bad.csv"
+    prof.write_text("time_s,elevation_m\n0,0\n0.001,x\n")
+    r = run("simulate", "--road", str(prof), "--out", str(tmp_path / "o.csv"))
+    assert r.returncode == 2 and "line 3, column elevation_m" in r.stderr and not (tmp_path / "o.csv").exists()
+    # the bracketed Newton converged for every parameter set tried (even near-Coulomb friction), so the
+    # failure path is exercised with an unreachable tolerance
+    r = run("simulate", "--strategy", "passive-off", "--duration", "0.5", "--newton-tol", "1e-12", "--newton-max",
+            "1", "--out", str(tmp_path / "o.csv"))
+    assert r.returncode == 2 and "Newton did not converge at t =" in r.stderr and r.stderr.count("\n") == 1
+    assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.slow
+def test_reproduce_writes_the_report(tmp_path):
+    out = tmp_path / "rep"
+    r = run("reproduce", "--out", str(out), "--spread-seeds", "2")
+    assert r.returncode == 0, r.stderr
+    assert "4/4" in r.stderr  # progress
+    report = (out / "report.md").read_text()
+    for section in ("## 1.", "## 2.", "## 3.", "## 4a.", "## 4b.", "## 5.", "## 6."):
+        assert section in report
+    for f in ("table1_bump_rms.csv", "table2_random_rms.csv", "parameters.csv", "hinf.json", "fig10_bump_responses.png",
+              "fig11_force_deflection.png", "fig12_random_responses.png", "fig13_fields.png", "fig06_inverse_model.png",
+              "fig08_frequency_responses.png", "fit_all_fields.png"):
+        assert (out / f).exists(), f
+    assert "np.float64" not in report
+    hinf = json.loads((out / "hinf.json").read_text())
+    assert hinf["gamma"] <= 8.441

@@ -1,0 +1,22 @@
+"""The packaged copy of docs/interpretations.md (used by the report) must equal the document."""
+
+from pathlib import Path
+
+import pytest
+from importlib import resources
+
+
+def test_packaged_interpretations_match_docs():
+    doc = Path(__file__).parents[2] / "docs" / "interpretations.md"
+    if not doc.exists():
+        pytest.skip("not running from a checkout")
+    packaged = (resources.files("msrubber") / "data" / "interpretations.md").read_text(encoding="utf-8")
+    assert packaged == doc.read_text(encoding="utf-8"), "copy docs/interpretations.md to src/msrubber/data/"
+
+
+def test_every_interpretation_states_its_effect():
+    text = (resources.files("msrubber") / "data" / "interpretations.md").read_text(encoding="utf-8")
+    blocks = [b for b in text.split("\n### ")[1:]]
+    assert len(blocks) >= 20
+    for b in blocks:
+        assert "**Effect" in b, b.splitlines()[0]
