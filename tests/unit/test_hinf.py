@@ -97,9 +97,13 @@ PUBLISHED = {"HE1": 0.1539, "AC2": 0.1115, "AC17": 6.6124}
 
 @pytest.fixture(scope="module")
 def compleib():
-    path = Path(__file__).parents[3] / "shared/benchmarks/compleib_small.json"
+    """COMPleib plants from ``shared/benchmarks`` beside the checkout (or $MSRUBBER_SHARED)."""
+    import os
+
+    base = Path(os.environ.get("MSRUBBER_SHARED", Path(__file__).parents[3] / "shared"))
+    path = base / "benchmarks" / "compleib_small.json"
     if not path.exists():
-        pytest.skip("shared/benchmarks/compleib_small.json not available")
+        pytest.skip(f"{path} not available")
     return json.loads(path.read_text())["plants"]
 
 
