@@ -183,7 +183,7 @@ def synth_data(params, model, noise, seed, strain, field, frequency, out):
 @click.option("--out", type=click.Path(dir_okay=False), required=True,
               help="Parameters JSON to write (only if the fit succeeds; never half-written).")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
-              help="Folder for figures in the manner of the paper's Figs. 2-5 (PNG).")
+              help="Folder for figures in the manner of the paper's Figs. 2-5 (PNG) and residuals.csv.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write the fit report (Markdown).")
 @click.option("--n-maxwell", default="3", show_default=True,
               help="Number of Maxwell elements, or 'auto' (BIC over 1..5).")
@@ -217,6 +217,14 @@ def fit(data, out, plot_dir, report, n_maxwell, starts, seed, weighting, no_join
         atomic_write_text(report, res.report_markdown())
     if plot_dir:
         res.plot(plot_dir)
+        from pathlib import Path
+
+        from .identification import rows_to_csv
+
+        rows = [{"strain_amplitude": a, "field_T": b, "frequency_Hz": c, "residual_real_Pa": r.real,
+                 "residual_imag_Pa": r.imag, "relative_residual": abs(r) / abs(g)}
+                for a, b, c, r, g in zip(d.strain_amplitude, d.field, d.frequency, res.residuals, d.complex_modulus)]
+        atomic_write_text(Path(plot_dir) / "residuals.csv", rows_to_csv(rows, columns=tuple(rows[0])))
     if as_json:
         _emit_json(res.to_dict())
         return

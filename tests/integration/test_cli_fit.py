@@ -26,6 +26,7 @@ def test_synth_then_fit(tmp_path):
     assert set(res["parameters"]) == set(res["standard_errors"])
     assert json.loads(out.read_text())["G3"] == res["parameters"]["G3"]
     assert (plots / "fit_all_fields.png").exists() and (plots / "fit_zero_field.png").exists()
+    assert (plots / "residuals.csv").read_text().startswith("strain_amplitude,field_T,frequency_Hz,residual_real_Pa")
     assert "| joint |" in report.read_text()
     r = run("modulus", "--params", str(out), "--strain", "0.05", "--field", "0.34", "--frequency", "10", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["magnitude_Pa"] > 0

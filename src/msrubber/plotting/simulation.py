@@ -41,8 +41,9 @@ def plot_force_deflection(results: dict, path, title: str = ""):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     for name, res in results.items():
-        ax.plot(res.suspension_deflection[1:], res.rubber_force[1:], lw=1, label=f"{name}: applied force")
-        if np.any(np.isfinite(res.desired_force)):
+        label = f"{name}: applied force" if res.strategy != "active" else f"{name}: force u = K y"
+        ax.plot(res.suspension_deflection[1:], res.rubber_force[1:], lw=1, label=label)
+        if np.any(np.isfinite(res.desired_force)) and not np.allclose(res.desired_force[1:], res.rubber_force[1:]):
             ax.plot(res.suspension_deflection[1:], res.desired_force[1:], lw=0.8, ls="--", label=f"{name}: desired force")
     ax.axhline(0, color="k", lw=0.5)
     ax.axvline(0, color="k", lw=0.5)
