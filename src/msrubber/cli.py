@@ -594,6 +594,94 @@ def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method):
     click.echo(f"wrote {path} ({_time.perf_counter() - t0:.1f} s in all)", err=True)
 
 
+def _mc_options(f):
+    f = click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                     help="Run on a Dask distributed cluster (or set MSRUBBER_DASK_SCHEDULER).")(f)
+    f = click.option("--workers", type=click.IntRange(1, None), default=None,
+                     help="Local worker processes (default: all cores).")(f)
+    f = click.option("--gain", default="paper", show_default=True, metavar="paper|design|lmi|K1,K2",
+                     help="Gain of hinf and active (see simulate --gain).")(f)
+    f = click.option("--seed", type=int, default=0, show_default=True, help="Job seed; road seeds derive from it.")(f)
+    f = click.option("--duration", type=float, default=5.0, show_default=True, help="Length of each road [s].")(f)
+    f = click.option("--gq", type=float, default=None, help="Road roughness Gq(n0) [m^3] (default 64e-6).")(f)
+    f = click.option("--class", "road_class", type=click.Choice(list("ABCDEFGH"), case_sensitive=False),
+                     default=None, help="ISO 8608 class (geometric mean).")(f)
+    f = click.option("--speed-kmh", type=float, default=60.0, show_default=True, help="Vehicle speed [km/h].")(f)
+    f = click.option("--realizations", type=click.IntRange(2, None), default=200, show_default=True,
+                     help="Road realisations (every strategy runs on each).")(f)
+    f = click.option("--strategies", default="all", show_default=True,
+                     help="Comma-separated strategy names, or 'all' (passive-on, passive-off, skyhook, hinf, active).")(f)
+    return f
+
+
+def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain):
+    from .control.strategies import PAPER_STRATEGIES
+    from .experiments import MonteCarloConfig
+    from .roads import iso8608_gq
+
+    if road_class and gq is not None:
+        raise click.UsageError("give either --class or --gq, not both")
+    names = PAPER_STRATEGIES if strategies == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
+    g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
+    return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
+                            duration=duration, seed=seed, K=tuple(_gain(gain, seed)))
+
+
+@cli.command()
+@_mc_options
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Folder for realizations.csv, summary.json, boxplots.png; results are written as they "
+                   "complete, and the same command with the same --out resumes an interrupted job.")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object: strategies -> strategy -> metric -> {mean, std, ci95}, paired_differences, "
+                   "realizations, compute_time_s.")
+def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, workers, scheduler, out_dir,
+               as_json):
+    """Monte Carlo over random-road realisations: every strategy on the same roads (paired).
+
+    Reports the mean, standard deviation and 95 % interval of each metric, and for each pair of
+    strategies the paired difference with its 95 % interval and whether the ranking is significant.
+    """
+    import os
+
+    from .experiments import run_montecarlo
+
+    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain)
+    res = run_montecarlo(cfg, workers=workers or os.cpu_count(), scheduler=scheduler, out_dir=out_dir)
+    if as_json:
+        _emit_json(res.to_dict())
+        return
+    click.echo(f"{len(res.per_realisation)} realisations x {len(cfg.strategies)} strategies in {res.compute_time_s:.1f} s")
+    for s, d in res.summary.items():
+        click.echo(f"  {s:12s} " + "  ".join(f"{m} {d[m]['mean']:.4g} [{d[m]['ci95'][0]:.4g}, {d[m]['ci95'][1]:.4g}]"
+                                            for m in ("body_acceleration", "suspension_deflection", "tire_deflection")))
+    for pair, d in res.paired.items():
+        m = d["body_acceleration"]
+        verdict = f"{m['lower']} lower (significant)" if m["significant"] else "not significant"
+        click.echo(f"  body acceleration, {pair}: {m['mean']:+.4g} [{m['ci95'][0]:+.4g}, {m['ci95'][1]:+.4g}], {verdict}")
+
+
+@cli.command()
+@click.option("--param", "params", multiple=True, required=True, metavar="NAME=START:STOP:NUM",
+              help="A swept parameter (repeatable): speed-kmh, gq, alpha, beta (the gain is redesigned), b-upper [T], "
+                   "layers, parallel-spring [N/m]; or NAME=V1,V2,...")
+@_mc_options
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="sweep-out", show_default=True,
+              help="Folder for sweep.csv (one row per run) and sweep_<param>.png; resumable.")
+def sweep(params, strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, workers, scheduler,
+          out_dir):
+    """A grid over vehicle speed, road roughness, H-infinity weights, field limit, layers, parallel spring."""
+    import os
+
+    from .experiments import parse_sweep, run_sweep
+
+    grid = [parse_sweep(p) for p in params]
+    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain)
+    res = run_sweep(cfg, grid, workers=workers or os.cpu_count(), scheduler=scheduler, out_dir=out_dir,
+                    design_seed=seed)
+    click.echo(f"{len(res.rows)} rows in {res.compute_time_s:.1f} s; wrote {out_dir}/sweep.csv", err=True)
+
+
 def main(argv=None) -> None:
     """Entry point of the ``msrubber`` console script."""
     try:

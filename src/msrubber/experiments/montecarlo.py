@@ -1,0 +1,278 @@
+"""Monte Carlo over random-road realisations, and parameter sweeps, with paired statistics.
+
+Every strategy runs on the same road realisations, so comparisons are paired. A task is one road
+realisation (all strategies on it); its road seed comes from the job seed and the realisation index
+(:func:`~msrubber.experiments.execution.task_seed`), and a sweep uses the same roads at every grid
+point (common random numbers), so that differences along the grid are not masked by road noise.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from .._io import atomic_write_text
+from ..control.strategies import PAPER_STRATEGIES, paper_strategy
+from ..exceptions import InputError
+from ..materials.model import MSRubber
+from ..materials.parameters import MSRubberParameters
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set
+from ..roads import random_road
+from ..simulation import METRICS, Simulation
+from ..vehicle import MSRubberDevice
+from .execution import run_tasks, task_seed
+
+__all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
+           "run_sweep", "SweepResult"]
+
+PAPER_K = (8945.9, 2952.2)
+#: shear modulus of Eq. (30) for the linearised rubber stiffness of the design model [Pa]
+EQ30_MODULUS = 8.0e4
+
+
+@dataclass(frozen=True)
+class MonteCarloConfig:
+    """Arguments of a Monte Carlo job (everything that changes the numbers).
+
+    Attributes are SI except ``speed_kmh`` [km/h]. ``K`` is the hinf/active gain on (tire deflection,
+    body velocity); ``params`` the material parameters as a JSON mapping.
+    """
+
+    strategies: tuple = PAPER_STRATEGIES
+    realizations: int = 200
+    speed_kmh: float = 60.0
+    gq: float = 64e-6
+    duration: float = 5.0
+    dt: float = 1e-3
+    seed: int = 0
+    K: tuple = PAPER_K
+    force_mode: str = "linear+u"
+    inverse_method: str = "robust"
+    B_upper: float = 0.83
+    layers: int = 10
+    parallel_stiffness: float = 2100.0
+    params: dict = field(default_factory=lambda: {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
+                                                  if k != "source"})
+
+    def __post_init__(self):
+        if int(self.realizations) < 2:
+            raise InputError(f"realizations = {self.realizations!r} must be >= 2 (for a confidence interval)")
+        for s in self.strategies:
+            paper_strategy(s)  # validates the name
+        for name in ("speed_kmh", "gq", "duration", "dt", "B_upper"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"{name.replace('_', '-')} = {v!r} must be > 0")
+        MSRubberDevice(layers=int(self.layers), parallel_stiffness=self.parallel_stiffness)  # validates
+        MSRubberParameters.from_dict(self.params)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["strategies"] = list(self.strategies)
+        d["K"] = [float(k) for k in self.K]
+        return d
+
+
+def _simulate_realisation(cfg: dict, key: tuple) -> dict:
+    """Worker: one road realisation, every strategy; returns metrics per strategy."""
+    seed = task_seed(cfg["seed"], *key)
+    road = random_road(cfg["gq"], cfg["speed_kmh"] / 3.6, duration=cfg["duration"], dt=cfg["dt"], seed=seed)
+    material = MSRubber(MSRubberParameters.from_dict(cfg["params"]))
+    device = MSRubberDevice(layers=int(cfg["layers"]), parallel_stiffness=cfg["parallel_stiffness"])
+    from ..inverse import InverseOptions
+
+    opts = InverseOptions(B_upper=cfg["B_upper"])
+    out = {}
+    for s in cfg["strategies"]:
+        strat = paper_strategy(s, K=tuple(cfg["K"]), B_upper=cfg["B_upper"], force_mode=cfg["force_mode"],
+                               k_lin=device.linear_stiffness(EQ30_MODULUS),
+                               active_stiffness=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS))
+        r = Simulation(strat, road, material=material, device=device, inverse_method=cfg["inverse_method"],
+                       inverse_options=opts).run()
+        out[s] = {**{m: r.rms[m] for m in METRICS}, **{f"peak_{m}": r.peak[m] for m in METRICS}}
+    return {"key": list(key), "seed": seed, "metrics": out}
+
+
+def _mc_task(payload):
+    cfg, key = payload
+    return _simulate_realisation(cfg, key)
+
+
+def _warmup():
+    cfg = MonteCarloConfig(realizations=2, duration=0.05).to_dict()
+    _simulate_realisation(cfg, (0,))
+
+
+# ----------------------------------------------------------------------------------- statistics
+def _ci(values: np.ndarray):
+    n = values.size
+    mean = float(np.mean(values))
+    std = float(np.std(values, ddof=1)) if n > 1 else float("nan")
+    half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else float("nan")
+    return mean, std, [mean - half, mean + half]
+
+
+def summarize(per_realisation: list[dict], strategies) -> tuple[dict, dict]:
+    """Per strategy and metric: mean, std, ci95; per pair: the paired difference with its interval."""
+    metrics = sorted(per_realisation[0]["metrics"][strategies[0]])
+    arr = {s: {m: np.array([r["metrics"][s][m] for r in per_realisation]) for m in metrics} for s in strategies}
+    summary = {s: {m: dict(zip(("mean", "std", "ci95"), _ci(arr[s][m]))) for m in metrics} for s in strategies}
+    paired = {}
+    for a, b in itertools.combinations(strategies, 2):
+        paired[f"{a} - {b}"] = {}
+        for m in metrics:
+            mean, std, ci = _ci(arr[a][m] - arr[b][m])
+            significant = bool(ci[0] > 0 or ci[1] < 0)
+            lower = a if mean < 0 else b
+            paired[f"{a} - {b}"][m] = {"mean": mean, "std": std, "ci95": ci, "significant": significant,
+                                        "lower": lower if significant else None}
+    return summary, paired
+
+
+@dataclass
+class MonteCarloResult:
+    """Per-realisation metrics, summary statistics and paired comparisons."""
+
+    config: MonteCarloConfig
+    per_realisation: list
+    summary: dict
+    paired: dict
+    compute_time_s: float
+
+    def to_dict(self) -> dict:
+        """The ``--json`` object."""
+        return {"strategies": {s: {m: v for m, v in d.items()} for s, d in self.summary.items()},
+                "paired_differences": self.paired, "realizations": len(self.per_realisation),
+                "compute_time_s": self.compute_time_s, "seed": self.config.seed}
+
+    def write(self, out_dir) -> None:
+        """realizations.csv (one row per realisation and strategy), summary.json, boxplots.png."""
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        metrics = sorted(self.per_realisation[0]["metrics"][self.config.strategies[0]])
+        lines = ["realization,seed,strategy," + ",".join(metrics)]
+        for r in self.per_realisation:
+            for s in self.config.strategies:
+                lines.append(f"{r['key'][-1]},{r['seed']},{s}," + ",".join(repr(r["metrics"][s][m]) for m in metrics))
+        atomic_write_text(d / "realizations.csv", "\n".join(lines) + "\n")
+        atomic_write_text(d / "summary.json", json.dumps(self.to_dict(), indent=2) + "\n")
+        from ..plotting.experiments import plot_boxplots
+
+        plot_boxplots(self.per_realisation, self.config.strategies, METRICS, d / "boxplots.png",
+                      title=f"{len(self.per_realisation)} road realisations, Gq(n0) = {self.config.gq:g} m^3, "
+                            f"{self.config.speed_kmh:g} km/h")
+
+
+def run_montecarlo(config: MonteCarloConfig, workers: int | None = None, scheduler: str | None = None,
+                   out_dir=None, progress: bool = True) -> MonteCarloResult:
+    """Run the job; with ``out_dir``, resumable (see :mod:`msrubber.experiments.execution`)."""
+    t0 = time.perf_counter()
+    cfg = config.to_dict()
+    tasks = [(f"r{i:06d}", (cfg, (i,))) for i in range(int(config.realizations))]
+    res = run_tasks(_mc_task, tasks, out_dir=out_dir, config=cfg, workers=workers, scheduler=scheduler,
+                    progress=progress, desc="montecarlo", runs_per_task=len(config.strategies), warmup=_warmup)
+    per = [res[k] for k, _ in tasks]
+    summary, paired = summarize(per, list(config.strategies))
+    out = MonteCarloResult(config, per, summary, paired, time.perf_counter() - t0)
+    if out_dir is not None:
+        out.write(out_dir)
+    return out
+
+
+# ----------------------------------------------------------------------------------- sweeps
+#: CLI name -> MonteCarloConfig field (alpha and beta redesign the gain)
+SWEEP_PARAMETERS = {"speed-kmh": "speed_kmh", "gq": "gq", "alpha": "alpha", "beta": "beta", "b-upper": "B_upper",
+                    "layers": "layers", "parallel-spring": "parallel_stiffness"}
+
+
+def parse_sweep(spec: str) -> tuple[str, list[float]]:
+    """``name=start:stop:num`` (linearly spaced) or ``name=v1,v2,...``."""
+    if "=" not in spec:
+        raise InputError(f"--param {spec!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,...")
+    name, rhs = spec.split("=", 1)
+    name = name.strip()
+    if name not in SWEEP_PARAMETERS:
+        raise InputError(f"--param {name!r}: choose from {', '.join(SWEEP_PARAMETERS)}")
+    try:
+        if ":" in rhs:
+            a, b, n = rhs.split(":")
+            values = list(np.linspace(float(a), float(b), int(n)))
+        else:
+            values = [float(v) for v in rhs.split(",")]
+    except ValueError:
+        raise InputError(f"--param {spec!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,...") from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise InputError(f"--param {spec!r}: no finite values")
+    if name == "layers":
+        values = [float(int(round(v))) for v in values]
+    return name, values
+
+
+@dataclass
+class SweepResult:
+    names: list
+    rows: list
+    compute_time_s: float
+
+    def write(self, out_dir, strategies) -> None:
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        cols = list(self.rows[0])
+        lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in self.rows]
+        atomic_write_text(d / "sweep.csv", "\n".join(lines) + "\n")
+        from ..plotting.experiments import plot_sweep
+
+        for name in self.names:
+            plot_sweep(self.rows, name, strategies, METRICS, d / f"sweep_{name}.png")
+
+
+def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], workers=None, scheduler=None, out_dir=None,
+              progress=True, design_seed: int = 0) -> SweepResult:
+    """A grid over the named parameters; each point runs ``base.realizations`` roads of every strategy."""
+    t0 = time.perf_counter()
+    names = [n for n, _ in grid]
+    points = list(itertools.product(*[v for _, v in grid]))
+    gains = {}
+    if any(n in ("alpha", "beta") for n in names):
+        from ..control import LTIPlant, synthesize_sof_hinf
+        from ..vehicle import hinf_plant_matrices
+
+        for pt in points:
+            vals = dict(zip(names, pt))
+            ab = (vals.get("alpha", 4.0), vals.get("beta", 10.0))
+            if ab not in gains:
+                gains[ab] = tuple(synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices(alpha=ab[0], beta=ab[1])),
+                                                      seed=design_seed).K.ravel())
+    tasks, meta = [], {}
+    for j, pt in enumerate(points):
+        vals = dict(zip(names, pt))
+        changes = {SWEEP_PARAMETERS[n]: (int(v) if n == "layers" else float(v)) for n, v in vals.items()
+                   if n not in ("alpha", "beta")}
+        if gains:
+            changes["K"] = gains[(vals.get("alpha", 4.0), vals.get("beta", 10.0))]
+        cfg = replace(base, **changes).to_dict()
+        for i in range(int(base.realizations)):
+            key = f"p{j:05d}r{i:06d}"
+            tasks.append((key, (cfg, (i,))))  # the same roads at every grid point (paired across the grid)
+            meta[key] = (vals, i)
+    job = {"base": base.to_dict(), "grid": [[n, list(v)] for n, v in grid], "design_seed": design_seed}
+    res = run_tasks(_mc_task, tasks, out_dir=out_dir, config=job, workers=workers, scheduler=scheduler,
+                    progress=progress, desc="sweep", runs_per_task=len(base.strategies), warmup=_warmup)
+    rows = []
+    for key, _ in tasks:
+        vals, i = meta[key]
+        r = res[key]
+        for s in base.strategies:
+            rows.append({**{n: vals[n] for n in names}, "realization": i, "seed": r["seed"], "strategy": s,
+                         **r["metrics"][s]})
+    out = SweepResult(names, rows, time.perf_counter() - t0)
+    if out_dir is not None:
+        out.write(out_dir, base.strategies)
+    return out

@@ -1,0 +1,111 @@
+"""Monte Carlo and sweeps: statistics, determinism, Dask, and resuming an interrupted job."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from msrubber import InputError
+from msrubber.experiments import MonteCarloConfig, parse_sweep, run_montecarlo, run_sweep, summarize
+
+SMALL = dict(realizations=6, duration=1.0)
+
+
+def test_summary_statistics_against_scipy():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(1.0, 0.1, 30), rng.normal(1.05, 0.1, 30)
+    per = [{"metrics": {"x": {"m": float(u)}, "y": {"m": float(v)}}} for u, v in zip(a, b)]
+    summary, paired = summarize(per, ["x", "y"])
+    lo, hi = stats.t.interval(0.95, 29, loc=a.mean(), scale=stats.sem(a))
+    assert summary["x"]["m"]["ci95"] == pytest.approx([lo, hi])
+    assert summary["x"]["m"]["std"] == pytest.approx(np.std(a, ddof=1))
+    d = a - b
+    lo, hi = stats.t.interval(0.95, 29, loc=d.mean(), scale=stats.sem(d))
+    assert paired["x - y"]["m"]["ci95"] == pytest.approx([lo, hi])
+    assert paired["x - y"]["m"]["significant"] == (lo > 0 or hi < 0)
+
+
+def test_results_do_not_depend_on_workers():
+    cfg = MonteCarloConfig(strategies=("passive-off", "hinf"), **SMALL)
+    one = run_montecarlo(cfg, workers=1, progress=False)
+    two = run_montecarlo(cfg, workers=2, progress=False)
+    assert one.per_realisation == two.per_realisation
+    assert one.summary == two.summary
+
+
+def test_dask_local_cluster_gives_the_same_numbers():
+    distributed = pytest.importorskip("distributed")
+    cfg = MonteCarloConfig(strategies=("passive-off", "skyhook"), **SMALL)
+    local = run_montecarlo(cfg, workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        on_dask = run_montecarlo(cfg, scheduler=cl.scheduler_address, progress=False)
+    assert on_dask.per_realisation == local.per_realisation
+
+
+def test_kill_and_resume(tmp_path):
+    out = tmp_path / "mc"
+    args = [sys.executable, "-m", "msrubber", "montecarlo", "--realizations", "150", "--strategies", "passive-off,hinf",
+            "--workers", "1", "--out", str(out), "--json"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    parts = out / "parts"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not parts.exists() or len(list(parts.glob("r*.json"))) < 10):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = len(list(parts.glob("r*.json")))
+    assert 10 <= done_before < 150, "the job finished before it could be interrupted"
+    (parts / ".r999999.json.part.json").write_text("{\"trunc")  # a half-written file is never read
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    resumed = json.loads(r.stdout)
+    assert resumed["realizations"] == 150
+    lines = (out / "realizations.csv").read_text().splitlines()[1:]
+    assert len(lines) == 300 and len(set(lines)) == 300
+    fresh = run_montecarlo(MonteCarloConfig(strategies=("passive-off", "hinf"), realizations=150), workers=2,
+                           progress=False)
+    assert resumed["strategies"] == json.loads(json.dumps(fresh.to_dict()))["strategies"]
+
+
+def test_resume_refuses_other_arguments(tmp_path):
+    run_montecarlo(MonteCarloConfig(strategies=("passive-off",), **SMALL), workers=1, progress=False, out_dir=tmp_path)
+    with pytest.raises(InputError, match="other arguments"):
+        run_montecarlo(MonteCarloConfig(strategies=("passive-off",), realizations=6, duration=1.0, seed=1), workers=1,
+                       progress=False, out_dir=tmp_path)
+
+
+def test_sweep_grid_and_outputs(tmp_path):
+    grid = [parse_sweep("b-upper=0.4,0.83"), parse_sweep("layers=8:12:2")]
+    res = run_sweep(MonteCarloConfig(strategies=("passive-on", "hinf"), realizations=2, duration=1.0), grid,
+                    workers=1, progress=False, out_dir=tmp_path)
+    assert len(res.rows) == 2 * 2 * 2 * 2
+    header = (tmp_path / "sweep.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["b-upper", "layers", "realization", "seed"]
+    assert (tmp_path / "sweep_b-upper.png").exists() and (tmp_path / "sweep_layers.png").exists()
+    on = {(r["b-upper"], r["layers"]): r["body_acceleration"] for r in res.rows
+          if r["strategy"] == "passive-on" and r["realization"] == 0}
+    assert on[(0.4, 12.0)] < on[(0.83, 12.0)]  # a lower field limit softens passive-on
+
+
+@pytest.mark.parametrize("spec", ["speed=1:2:3", "alpha=1:x:3", "beta", "gq=nan"])
+def test_bad_sweep_specs(spec):
+    with pytest.raises(InputError):
+        parse_sweep(spec)
+
+
+def test_montecarlo_cli_json_keys(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "msrubber", "montecarlo", "--realizations", "4", "--duration", "1",
+                        "--workers", "1", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["realizations"] == 4 and out["compute_time_s"] > 0
+    assert set(out["strategies"]) == {"passive-on", "passive-off", "skyhook", "hinf", "active"}
+    assert set(out["strategies"]["hinf"]["body_acceleration"]) == {"mean", "std", "ci95"}
