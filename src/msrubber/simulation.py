@@ -24,6 +24,8 @@ from .parameter_sets import DEFAULT_MAXWELL, get_parameter_set
 from .roads import RoadProfile
 from .simulation_kernel import run_quarter_car
 from .vehicle import WANG2021_DEVICE, WANG2021_QUARTER_CAR, MSRubberDevice, QuarterCarParameters
+from .vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
+from .vehicle.comfort import dynamic_tire_load, vdv, weighted_rms
 
 __all__ = ["IntegratorOptions", "Simulation", "SimulationResult", "TIME_SERIES_COLUMNS", "METRICS"]
 
@@ -83,8 +85,28 @@ class SimulationResult:
 
     @property
     def rms(self) -> dict[str, float]:
-        """RMS over the whole record (Tables 1-2)."""
-        return {m: float(np.sqrt(np.mean(getattr(self, m) ** 2))) for m in METRICS}
+        """RMS over the whole record (Tables 1-2), plus the ISO 2631-1 Wk-weighted body acceleration
+        [m/s^2] and the dynamic tire load relative to the static wheel load [-]."""
+        out = {m: float(np.sqrt(np.mean(getattr(self, m) ** 2))) for m in METRICS}
+        dt = float(self.time_s[1] - self.time_s[0])
+        out["weighted_body_acceleration"] = weighted_rms(self.body_acceleration, dt)
+        car = self.meta.get("car")
+        if car is not None:
+            out["dynamic_tire_load"] = dynamic_tire_load(self.tire_deflection, car["k_t"], car["m_s"], car["m_t"])
+        return out
+
+    @property
+    def vdv(self) -> float:
+        """Vibration dose value of the Wk-weighted body acceleration [m/s^1.75]."""
+        return vdv(self.body_acceleration, float(self.time_s[1] - self.time_s[0]))
+
+    @property
+    def coil_energy(self) -> float:
+        """Energy of the field coil over the record [J] (:class:`~msrubber.vehicle.actuator.FieldActuator`)."""
+        act = self.meta.get("actuator_model")
+        if act is None or self.strategy == "active":
+            return 0.0
+        return act.energy(self.field_T, float(self.time_s[1] - self.time_s[0]))
 
     @property
     def peak(self) -> dict[str, float]:
@@ -107,8 +129,12 @@ class SimulationResult:
         atomic_write_text(path, "\n".join(lines) + "\n")
 
     def to_dict(self) -> dict:
-        return {"strategy": self.strategy, "rms": self.rms, "peak": self.peak, "compute_time_s": self.compute_time_s,
-                "newton_iterations": self.newton_iterations, "steps": int(self.time_s.size - 1), **self.meta}
+        duration = float(self.time_s[-1] - self.time_s[0])
+        meta = {k: v for k, v in self.meta.items() if k != "actuator_model"}
+        return {"strategy": self.strategy, "rms": self.rms, "peak": self.peak, "vdv": self.vdv,
+                "coil_energy_J": self.coil_energy, "mean_coil_power_W": self.coil_energy / duration,
+                "compute_time_s": self.compute_time_s, "newton_iterations": self.newton_iterations,
+                "steps": int(self.time_s.size - 1), **meta}
 
 
 @dataclass
@@ -132,6 +158,8 @@ class Simulation:
     inverse_options : InverseOptions
         Field bounds [0, 0.83] T, tolerance, grid.
     integrator : IntegratorOptions
+    actuator : FieldActuator
+        Lag and slew limit of the field, and the coil-power model (default: the paper's ideal field).
     """
 
     strategy: Strategy
@@ -142,6 +170,7 @@ class Simulation:
     inverse_method: str = "robust"
     inverse_options: InverseOptions = field(default_factory=InverseOptions)
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+    actuator: FieldActuator = IDEAL_ACTUATOR
 
     def __post_init__(self):
         if self.material is None:
@@ -173,7 +202,7 @@ class Simulation:
         integ = self.integrator
         args = (zg, dt, veh, code, sp, np.ascontiguousarray(Kc, dtype=float), p, G, eta, exact, state0,
                 _method_code(self.inverse_method), opts.tol, int(opts.n_grid), integ.newton_tol, int(integ.newton_max),
-                integ.tangent == "fd", bool(integ.paper_start))
+                integ.tangent == "fd", bool(integ.paper_start), float(self.actuator.tau_B), self.actuator.kernel_slew)
         t0 = time.perf_counter()
         Q, V, A, B, Fr, Fd, iters, status, fail_k, fail_res = run_quarter_car(*args)
         elapsed = time.perf_counter() - t0
@@ -186,5 +215,7 @@ class Simulation:
             strategy=self.strategy.name, time_s=road.time_s, road_m=zg, body_acceleration=body_acc,
             suspension_deflection=Q[:, 1], tire_deflection=Q[:, 0] - zg, field_T=B, rubber_force=Fr,
             desired_force=Fd, newton_iterations=int(iters.sum()), compute_time_s=elapsed, road_kind=road.kind,
-            meta={"dt_s": dt, "road": road.description},
+            meta={"dt_s": dt, "road": road.description, "actuator": {"tau_B_s": self.actuator.tau_B,
+                  "slew_rate_T_s": self.actuator.slew_rate}, "actuator_model": self.actuator,
+                  "car": {"k_t": self.car.k_t, "m_s": self.car.m_s, "m_t": self.car.m_t}},
         )

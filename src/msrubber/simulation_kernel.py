@@ -43,11 +43,13 @@ def _control_force(Kc, q0, q1, v0, v1, zg):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_method, inv_tol, inv_grid,
-                    newton_tol, newton_max, fd_tangent, paper_start):
+                    newton_tol, newton_max, fd_tangent, paper_start, tau_B, slew):
     """Simulate the quarter car over the road samples ``zg[k]`` at ``t = k dt``.
 
-    Returns ``(q, v, a, B, F_r, F_des, iterations, status, fail_step, fail_residual)``; ``status`` is 0
-    on success and 1 if Newton did not converge at step ``fail_step``.
+    ``tau_B`` [s] and ``slew`` [T/s] describe the field actuator: the applied field follows the command
+    as a first-order lag (exact for a command held over the step), then limited in rate; 0 disables
+    either. Returns ``(q, v, a, B, F_r, F_des, iterations, status, fail_step, fail_residual)``; ``B`` is
+    the applied field; ``status`` is 0 on success and 1 if Newton did not converge at step ``fail_step``.
     """
     n = zg.shape[0]
     ms, mt, ks, cs, kt, Af, sd = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6]
@@ -55,6 +57,7 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
     V = np.zeros((n, 2))
     A = np.zeros((n, 2))
     Bs = np.zeros(n)
+    Bs[0] = sp[0] if code == 0 else 0.0
     Fr_out = np.zeros(n)
     Fd_out = np.full(n, np.nan)
     iters = np.zeros(n, dtype=np.int64)
@@ -66,6 +69,8 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
     scratch = np.empty(state0.shape[0])
     rubber = code != 3
     B_prev = -1.0
+    B_act = sp[0] if code == 0 else 0.0  # a passive magnet has long been on; a controlled one starts off
+    lag = math.exp(-dt / tau_B) if tau_B > 0.0 else 0.0
     c2 = 2.0 / dt
     c4 = 4.0 / (dt * dt)
     for k in range(1, n):
@@ -93,6 +98,11 @@ def run_quarter_car(zg, dt, veh, code, sp, Kc, p, G, eta, exact, state0, inv_met
             Fd_out[k] = F_des
             B, _, _, _ = solve_into(inv_method, cur, q1 * sd, F_des / Af, sp[2], sp[3], inv_tol, inv_grid, B_prev,
                                     p, decay, gain, scratch)
+        if tau_B > 0.0:
+            B = B + (B_act - B) * lag
+        if slew > 0.0:
+            B = min(max(B, B_act - slew * dt), B_act + slew * dt)
+        B_act = B
         Bs[k] = B
         B_prev = B
         # --- Newton on the residual, Eqs. (43)-(47), with the field fixed. R0 + R1 does not contain the

@@ -15,7 +15,7 @@ import numpy as np
 from ..exceptions import ParameterError
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
-           "gain_row", "PAPER_STRATEGIES", "paper_strategy"]
+           "gain_row", "PAPER_STRATEGIES", "paper_strategy", "ALL_STRATEGIES", "make_strategy"]
 
 #: measured outputs by name -> row over the extended state (same names as the quarter-car plant)
 MEASUREMENT_ROWS = {
@@ -140,3 +140,47 @@ def paper_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "b
     if name == "active":
         return ActiveForce(tuple(np.ravel(K)), tuple(measure), active_stiffness)
     raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(PAPER_STRATEGIES)}")
+
+
+#: every strategy by CLI name: the paper's five plus the ones engineers compare against
+ALL_STRATEGIES = PAPER_STRATEGIES + ("skyhook-continuous", "groundhook", "hybrid", "lqr")
+ALL_STATES = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
+#: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
+#: gain's body-velocity term, 2952 N s/m)
+SKYHOOK_C = 3000.0
+GROUNDHOOK_C = 1500.0
+HYBRID_ALPHA = 0.5
+
+
+def make_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "body-velocity"), B_upper: float = 0.83,
+                  force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0,
+                  c_sky: float = SKYHOOK_C, c_ground: float = GROUNDHOOK_C, hybrid_alpha: float = HYBRID_ALPHA,
+                  lqr_gain=None) -> Strategy:
+    """Any strategy of :data:`ALL_STRATEGIES` by name.
+
+    The new laws are desired forces that the inverse model turns into a field, like the H-infinity one
+    (with the same force law, ``force_mode``):
+
+    * ``skyhook-continuous``: ``u = c_sky dz_s/dt`` (the body feels ``-c_sky dz_s/dt``);
+    * ``groundhook``: ``u = -c_ground dz_t/dt`` (the wheel feels ``-c_ground dz_t/dt``);
+    * ``hybrid``: ``hybrid_alpha`` times the skyhook force plus ``1 - hybrid_alpha`` times the groundhook one;
+    * ``lqr``: ``u = -K_lqr x`` over the full state, ``lqr_gain`` from :func:`msrubber.control.lqr_gain`.
+    """
+    if name in PAPER_STRATEGIES:
+        return paper_strategy(name, K=K, measure=measure, B_upper=B_upper, force_mode=force_mode, k_lin=k_lin,
+                              active_stiffness=active_stiffness)
+    if name == "skyhook-continuous":
+        return SemiActiveForce((c_sky,), ("body-velocity",), force_mode, k_lin, name=name)
+    if name == "groundhook":
+        return SemiActiveForce((-c_ground,), ("wheel-velocity",), force_mode, k_lin, name=name)
+    if name == "hybrid":
+        a = float(hybrid_alpha)
+        if not 0 <= a <= 1:
+            raise ParameterError(f"hybrid_alpha = {a!r} must lie in [0, 1]")
+        return SemiActiveForce((a * c_sky, -(1 - a) * c_ground), ("body-velocity", "wheel-velocity"), force_mode, k_lin,
+                               name=name)
+    if name == "lqr":
+        if lqr_gain is None:
+            raise ParameterError("the lqr strategy needs lqr_gain (see msrubber.control.lqr_gain)")
+        return SemiActiveForce(tuple(-np.ravel(lqr_gain)), ALL_STATES, force_mode, k_lin, name=name)
+    raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(ALL_STRATEGIES)}")
