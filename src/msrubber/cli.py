@@ -511,8 +511,14 @@ def _gain(gain: str, seed: int):
 @cli.command()
 @click.option("--road", "road_kind", default="bump", show_default=True, metavar="bump|random|FILE.csv",
               help="Road: the bump, a random road, or a CSV profile (time_s or distance_m, elevation_m).")
-@click.option("--strategy", type=click.Choice(["passive-on", "passive-off", "skyhook", "hinf", "active"]),
-              default="hinf", show_default=True, help="Control strategy of Sec. 4.")
+@click.option("--strategy", type=click.Choice(["passive-on", "passive-off", "skyhook", "hinf", "active",
+                                              "skyhook-continuous", "groundhook", "hybrid", "lqr"]),
+              default="hinf", show_default=True,
+              help="Control strategy: the paper's five (Sec. 4) or continuous skyhook, groundhook, hybrid, LQR.")
+@click.option("--tau-b", type=float, default=0.0, show_default=True,
+              help="Field actuator time constant [s] (first-order lag; 0 = the paper's instant field).")
+@click.option("--slew-rate", type=float, default=0.0, show_default=True,
+              help="Field slew-rate limit [T/s] (0 = none).")
 @_road_options
 @click.option("--params", "params", default=None, metavar="FILE.json|NAME",
               help="Material parameters (Maxwell model). Default: wang2021-round3.")
@@ -532,20 +538,29 @@ def _gain(gain: str, seed: int):
                    "tire_deflection_m, field_T, rubber_force_N, desired_force_N.")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Responses against time (PNG).")
 @click.option("--json", "as_json", is_flag=True,
-              help="One JSON object: rms and peak (body_acceleration, suspension_deflection, tire_deflection), "
-                   "compute_time_s, newton_iterations.")
-def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed, params, gain, force_mode,
-             inverse_method, tangent, newton_tol, newton_max, out, plot, as_json):
+              help="One JSON object: rms (body_acceleration, suspension_deflection, tire_deflection, "
+                   "weighted_body_acceleration, dynamic_tire_load), peak, vdv, coil_energy_J, compute_time_s, "
+                   "newton_iterations.")
+def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, duration, dt, seed, params, gain,
+             force_mode, inverse_method, tangent, newton_tol, newton_max, out, plot, as_json):
     """Simulate the quarter car with the MS-rubber suspension (Newmark-beta with Newton, Sec. 4.1)."""
-    from .control.strategies import paper_strategy
+    from .control.strategies import make_strategy
     from .materials import MSRubber
     from .simulation import IntegratorOptions, Simulation
+    from .vehicle.actuator import FieldActuator
 
+    actuator = FieldActuator(tau_B=tau_b, slew_rate=slew_rate)
     rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed)
     K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
-    strat = paper_strategy(strategy, K=K, force_mode=force_mode)
+    lqr = None
+    if strategy == "lqr":
+        from .experiments.montecarlo import default_lqr_gain
+
+        lqr = default_lqr_gain()
+    strat = make_strategy(strategy, K=K, force_mode=force_mode, lqr_gain=lqr)
     res = Simulation(strat, rd, material=MSRubber(_load_params(params, "maxwell")), inverse_method=inverse_method,
-                     integrator=IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent)).run()
+                     integrator=IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent),
+                     actuator=actuator).run()
     if out:
         res.to_csv(out)
     if plot:
@@ -562,6 +577,8 @@ def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed,
                f"{d['newton_iterations']} Newton iterations")
     for m in ("body_acceleration", "suspension_deflection", "tire_deflection"):
         click.echo(f"  {m:22s} RMS {d['rms'][m]:.5g}  peak {d['peak'][m]:.5g}")
+    click.echo(f"  Wk-weighted body acceleration {d['rms']['weighted_body_acceleration']:.5g} m/s2, VDV {d['vdv']:.5g} "
+               f"m/s^1.75, dynamic tire load {d['rms']['dynamic_tire_load']:.4g}, coil energy {d['coil_energy_J']:.4g} J")
 
 
 @cli.command()
@@ -576,7 +593,9 @@ def simulate(road_kind, strategy, road_class, gq, speed_kmh, duration, dt, seed,
 @click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
               help="Force law of the hinf strategy (docs S3); the other one is reported too.")
 @click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True)
-def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method):
+@click.option("--mc-realizations", type=click.IntRange(0, None), default=40, show_default=True,
+              help="Road realisations of the Monte Carlo ranking of all strategies (0 skips it).")
+def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method, mc_realizations):
     """Run the whole paper on built-in defaults and write a report beside the paper's numbers.
 
     Steps: the fit on the shipped synthetic data, the inverse-model check, the H-infinity design, and
@@ -588,7 +607,8 @@ def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method):
 
     t0 = _time.perf_counter()
     rep = run_all(gain=gain, seed=seed, spread_seeds=spread_seeds, force_mode=force_mode,
-                  inverse_method=inverse_method, progress=lambda m: click.echo(m, err=True))
+                  inverse_method=inverse_method, progress=lambda m: click.echo(m, err=True),
+                  mc_realizations=mc_realizations)
     click.echo("writing the report and figures ...", err=True)
     path = write(rep, out_dir)
     click.echo(f"wrote {path} ({_time.perf_counter() - t0:.1f} s in all)", err=True)
@@ -610,18 +630,19 @@ def _mc_options(f):
     f = click.option("--realizations", type=click.IntRange(2, None), default=200, show_default=True,
                      help="Road realisations (every strategy runs on each).")(f)
     f = click.option("--strategies", default="all", show_default=True,
-                     help="Comma-separated strategy names, or 'all' (passive-on, passive-off, skyhook, hinf, active).")(f)
+                     help="Comma-separated strategy names, or 'all': passive-on, passive-off, skyhook, hinf, active, "
+                          "skyhook-continuous, groundhook, hybrid, lqr.")(f)
     return f
 
 
 def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain):
-    from .control.strategies import PAPER_STRATEGIES
+    from .control.strategies import ALL_STRATEGIES
     from .experiments import MonteCarloConfig
     from .roads import iso8608_gq
 
     if road_class and gq is not None:
         raise click.UsageError("give either --class or --gq, not both")
-    names = PAPER_STRATEGIES if strategies == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
+    names = ALL_STRATEGIES if strategies == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
     g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
     return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                             duration=duration, seed=seed, K=tuple(_gain(gain, seed)))
@@ -664,7 +685,7 @@ def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, se
 @cli.command()
 @click.option("--param", "params", multiple=True, required=True, metavar="NAME=START:STOP:NUM",
               help="A swept parameter (repeatable): speed-kmh, gq, alpha, beta (the gain is redesigned), b-upper [T], "
-                   "layers, parallel-spring [N/m]; or NAME=V1,V2,...")
+                   "layers, parallel-spring [N/m], tau-b [s] (field actuator lag); or NAME=V1,V2,...")
 @_mc_options
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="sweep-out", show_default=True,
               help="Folder for sweep.csv (one row per run) and sweep_<param>.png; resumable.")

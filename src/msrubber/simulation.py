@@ -203,6 +203,7 @@ class Simulation:
         args = (zg, dt, veh, code, sp, np.ascontiguousarray(Kc, dtype=float), p, G, eta, exact, state0,
                 _method_code(self.inverse_method), opts.tol, int(opts.n_grid), integ.newton_tol, int(integ.newton_max),
                 integ.tangent == "fd", bool(integ.paper_start), float(self.actuator.tau_B), self.actuator.kernel_slew)
+        run_quarter_car(zg[:2], *args[1:])  # compile (or load from cache) outside the timed run
         t0 = time.perf_counter()
         Q, V, A, B, Fr, Fd, iters, status, fail_k, fail_res = run_quarter_car(*args)
         elapsed = time.perf_counter() - t0

@@ -78,16 +78,17 @@ def test_simulate_malformed_profile_and_newton_failure(tmp_path):
 @pytest.mark.slow
 def test_reproduce_writes_the_report(tmp_path):
     out = tmp_path / "rep"
-    r = run("reproduce", "--out", str(out), "--spread-seeds", "2")
+    r = run("reproduce", "--out", str(out), "--spread-seeds", "2", "--mc-realizations", "4")
     assert r.returncode == 0, r.stderr
     assert "4/4" in r.stderr  # progress
     report = (out / "report.md").read_text()
-    for section in ("## 1.", "## 2.", "## 3.", "## 4a.", "## 4b.", "## 5.", "## 6."):
+    for section in ("## 1.", "## 2.", "## 3.", "## 4a.", "## 4b.", "## 5.", "## 6.", "## 7."):
         assert section in report
     for f in ("table1_bump_rms.csv", "table2_random_rms.csv", "parameters.csv", "hinf.json", "fig10_bump_responses.png",
               "fig11_force_deflection.png", "fig12_random_responses.png", "fig13_fields.png", "fig06_inverse_model.png",
-              "fig08_frequency_responses.png", "fit_all_fields.png"):
+              "fig08_frequency_responses.png", "fit_all_fields.png", "fig_actuator_lag.png"):
         assert (out / f).exists(), f
     assert "np.float64" not in report
+    assert "Monte Carlo ranking" in report and "tau_B = 20 ms" in report
     hinf = json.loads((out / "hinf.json").read_text())
     assert hinf["gamma"] <= 8.441

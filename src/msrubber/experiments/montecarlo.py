@@ -19,7 +19,7 @@ import numpy as np
 from scipy import stats
 
 from .._io import atomic_write_text
-from ..control.strategies import PAPER_STRATEGIES, paper_strategy
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES, make_strategy
 from ..exceptions import InputError
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
@@ -58,6 +58,9 @@ class MonteCarloConfig:
     B_upper: float = 0.83
     layers: int = 10
     parallel_stiffness: float = 2100.0
+    tau_B: float = 0.0
+    slew_rate: float = 0.0
+    lqr_K: tuple | None = None
     params: dict = field(default_factory=lambda: {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
                                                   if k != "source"})
 
@@ -65,7 +68,12 @@ class MonteCarloConfig:
         if int(self.realizations) < 2:
             raise InputError(f"realizations = {self.realizations!r} must be >= 2 (for a confidence interval)")
         for s in self.strategies:
-            paper_strategy(s)  # validates the name
+            if s not in ALL_STRATEGIES:
+                raise InputError(f"unknown strategy {s!r}; choose from {', '.join(ALL_STRATEGIES)}")
+        if "lqr" in self.strategies and self.lqr_K is None:
+            object.__setattr__(self, "lqr_K", tuple(default_lqr_gain()))
+        if not (math.isfinite(self.tau_B) and self.tau_B >= 0):
+            raise InputError(f"tau-b = {self.tau_B!r} s must be >= 0")
         for name in ("speed_kmh", "gq", "duration", "dt", "B_upper"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -77,7 +85,17 @@ class MonteCarloConfig:
         d = asdict(self)
         d["strategies"] = list(self.strategies)
         d["K"] = [float(k) for k in self.K]
+        d["lqr_K"] = None if self.lqr_K is None else [float(k) for k in self.lqr_K]
         return d
+
+
+def default_lqr_gain():
+    """LQR gain on the paper's linear quarter car with the H-infinity design's weights (alpha 4, beta 10)."""
+    from ..control import LTIPlant, lqr_gain
+    from ..control.strategies import ALL_STATES
+    from ..vehicle import hinf_plant_matrices
+
+    return lqr_gain(LTIPlant(**hinf_plant_matrices(measure=ALL_STATES))).ravel()
 
 
 def _simulate_realisation(cfg: dict, key: tuple) -> dict:
@@ -88,15 +106,20 @@ def _simulate_realisation(cfg: dict, key: tuple) -> dict:
     device = MSRubberDevice(layers=int(cfg["layers"]), parallel_stiffness=cfg["parallel_stiffness"])
     from ..inverse import InverseOptions
 
+    from ..vehicle.actuator import FieldActuator
+
     opts = InverseOptions(B_upper=cfg["B_upper"])
+    actuator = FieldActuator(tau_B=cfg.get("tau_B", 0.0), slew_rate=cfg.get("slew_rate", 0.0))
     out = {}
     for s in cfg["strategies"]:
-        strat = paper_strategy(s, K=tuple(cfg["K"]), B_upper=cfg["B_upper"], force_mode=cfg["force_mode"],
-                               k_lin=device.linear_stiffness(EQ30_MODULUS),
-                               active_stiffness=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS))
+        strat = make_strategy(s, K=tuple(cfg["K"]), B_upper=cfg["B_upper"], force_mode=cfg["force_mode"],
+                              k_lin=device.linear_stiffness(EQ30_MODULUS),
+                              active_stiffness=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS),
+                              lqr_gain=cfg.get("lqr_K"))
         r = Simulation(strat, road, material=material, device=device, inverse_method=cfg["inverse_method"],
-                       inverse_options=opts).run()
-        out[s] = {**{m: r.rms[m] for m in METRICS}, **{f"peak_{m}": r.peak[m] for m in METRICS}}
+                       inverse_options=opts, actuator=actuator).run()
+        rms = r.rms
+        out[s] = {**rms, **{f"peak_{m}": r.peak[m] for m in METRICS}, "vdv": r.vdv, "coil_energy_J": r.coil_energy}
     return {"key": list(key), "seed": seed, "metrics": out}
 
 
@@ -189,7 +212,7 @@ def run_montecarlo(config: MonteCarloConfig, workers: int | None = None, schedul
 # ----------------------------------------------------------------------------------- sweeps
 #: CLI name -> MonteCarloConfig field (alpha and beta redesign the gain)
 SWEEP_PARAMETERS = {"speed-kmh": "speed_kmh", "gq": "gq", "alpha": "alpha", "beta": "beta", "b-upper": "B_upper",
-                    "layers": "layers", "parallel-spring": "parallel_stiffness"}
+                    "layers": "layers", "parallel-spring": "parallel_stiffness", "tau-b": "tau_B"}
 
 
 def parse_sweep(spec: str) -> tuple[str, list[float]]:

@@ -87,7 +87,8 @@ def _spread(K, seeds, force_mode, inverse_method):
 
 
 def reproduce(gain: str = "paper", seed: int = 0, spread_seeds: int = 10, force_mode: str = "linear+u",
-              inverse_method: str = "robust", progress: Callable[[str], None] | None = None) -> Reproduction:
+              inverse_method: str = "robust", progress: Callable[[str], None] | None = None,
+              mc_realizations: int = 40) -> Reproduction:
     """Run the whole chain. ``gain``: ``"paper"`` (the published K, default), ``"design"`` (our certified
     design) or ``"lmi"`` (our coordinate-descent gain) for the hinf and active strategies."""
     if gain not in ("paper", "design", "lmi"):
@@ -134,9 +135,58 @@ def reproduce(gain: str = "paper", seed: int = 0, spread_seeds: int = 10, force_
     spread = _spread(K_used, range(seed, seed + spread_seeds), force_mode, inverse_method) if spread_seeds > 1 else {}
     timings["simulations"] = time.perf_counter() - t
     say(f"    done ({timings['simulations']:.1f} s, including {spread_seeds} random-road seeds for the spread)")
+    t = time.perf_counter()
+    say(f"beyond the paper: all controllers, ride comfort, a field actuator with lag, Monte Carlo ranking "
+        f"({mc_realizations} roads) ...")
+    beyond = _beyond(K_used, seed, force_mode, inverse_method, mc_realizations)
+    timings["beyond"] = time.perf_counter() - t
+    say(f"    done ({timings['beyond']:.1f} s)")
     return Reproduction(fit, inv, design, paper_norm, K_used, gain, results, spread, timings,
                         {"seed": seed, "spread_seeds": spread_seeds, "force_mode": force_mode, "alt_force_mode": alt_mode,
-                         "inverse_method": inverse_method, "designed_gain_results": extra, "alt_force_results": alt})
+                         "inverse_method": inverse_method, "designed_gain_results": extra, "alt_force_results": alt,
+                         "beyond": beyond})
+
+
+TAU_SWEEP = (0.0, 0.005, 0.01, 0.02)
+LAG_STRATEGIES = ("skyhook", "hinf", "skyhook-continuous", "lqr")
+BEYOND_METRICS = ("body_acceleration", "weighted_body_acceleration", "suspension_deflection", "tire_deflection",
+                  "dynamic_tire_load")
+
+
+def _beyond(K, seed, force_mode, inverse_method, mc_realizations):
+    """Every controller on both roads (with comfort metrics and coil energy), the actuator-lag sweep, and a
+    Monte Carlo ranking of all strategies on the random road."""
+    import os
+
+    from ..control.strategies import ALL_STRATEGIES, make_strategy
+    from ..experiments import MonteCarloConfig, run_montecarlo
+    from ..experiments.montecarlo import default_lqr_gain
+    from ..vehicle.actuator import FieldActuator
+
+    material = MSRubber(get_parameter_set("wang2021-round3"))
+    lqr = default_lqr_gain()
+    roads = {"bump": bump_road(0.04, 5.0, 25.0, duration=5.0, dt=1e-3),
+             "random": random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=seed)}
+    table = {}
+    for rname, road in roads.items():
+        table[rname] = {}
+        for s in ALL_STRATEGIES:
+            r = Simulation(make_strategy(s, K=K, force_mode=force_mode, lqr_gain=lqr), road, material=material,
+                           inverse_method=inverse_method).run()
+            table[rname][s] = {**r.rms, "vdv": r.vdv, "coil_energy_J": r.coil_energy}
+    lag = {}
+    for s in LAG_STRATEGIES:
+        lag[s] = {}
+        for tau in TAU_SWEEP:
+            r = Simulation(make_strategy(s, K=K, force_mode=force_mode, lqr_gain=lqr), roads["random"], material=material,
+                           inverse_method=inverse_method, actuator=FieldActuator(tau_B=tau)).run()
+            lag[s][tau] = {**r.rms, "coil_energy_J": r.coil_energy}
+    mc = None
+    if mc_realizations >= 2:
+        mc = run_montecarlo(MonteCarloConfig(strategies=ALL_STRATEGIES, realizations=mc_realizations, seed=seed, K=K,
+                                             force_mode=force_mode, inverse_method=inverse_method, lqr_K=tuple(lqr)),
+                            workers=os.cpu_count() or 1, progress=False)
+    return {"table": table, "lag": lag, "mc": mc}
 
 
 # ----------------------------------------------------------------------------------- conclusions
@@ -387,8 +437,63 @@ def write(rep: Reproduction, out_dir) -> Path:
         L.append(f"| {claim} | {'yes' if ok else '**no**'}{extra_txt} | {'yes' if pc[claim] else 'no'} | {detail} |")
     L += ["", "Where a claim fails in ours, the table row above shows by how much; differences between strategies of a "
           "few percent are within the seed-to-seed spread of the random road.", ""]
-    # 6 interpretations
-    L += ["## 6. Interpretations of the paper and their effect", "",
+    # 6 beyond the paper
+    beyond = rep.options.get("beyond")
+    if beyond:
+        from ..control.strategies import ALL_STRATEGIES
+        from ..plotting.simulation import plot_lag_sweep
+
+        L += ["## 6. Beyond the paper: controllers, ride comfort, a real field actuator", "",
+              "Comfort is the ISO 2631-1 Wk-weighted RMS body acceleration a_w and the VDV; road holding is the RMS "
+              "dynamic tire load relative to the static wheel load. The coil energy uses P = R i^2 with i = B / (0.25 "
+              "T/A) and R = 4 ohm (illustrative, docs A1).", ""]
+        for road in ("bump", "random"):
+            L += [f"### {road}: every strategy", "",
+                  "| strategy | body acc. RMS | a_w (Wk) | VDV | susp. defl. | tire defl. | dyn. tire load | coil energy [J] |",
+                  "|---|---|---|---|---|---|---|---|"]
+            for s in ALL_STRATEGIES:
+                v = beyond["table"][road][s]
+                L.append(f"| {s} | {_fmt(v['body_acceleration'])} | {_fmt(v['weighted_body_acceleration'])} | "
+                         f"{_fmt(v['vdv'])} | {_fmt(v['suspension_deflection'])} | {_fmt(v['tire_deflection'])} | "
+                         f"{_fmt(v['dynamic_tire_load'])} | {v['coil_energy_J']:.1f} |")
+            L.append("")
+        L += ["### A field actuator with lag (random road)", "",
+              "Change of each metric against the instant field (tau_B = 0, the paper's), per strategy:", "",
+              "| strategy | tau_B [ms] | " + " | ".join(BEYOND_METRICS) + " | coil energy [J] |",
+              "|---|---|" + "---|" * (len(BEYOND_METRICS) + 1)]
+        for s, lagd in beyond["lag"].items():
+            base = lagd[0.0]
+            for tau, v in lagd.items():
+                L.append(f"| {s} | {1e3 * tau:g} | " + " | ".join(
+                    f"{_fmt(v[m])} ({100 * (v[m] / base[m] - 1):+.1f} %)" for m in BEYOND_METRICS) +
+                    f" | {v['coil_energy_J']:.1f} |")
+        plot_lag_sweep(beyond["lag"], BEYOND_METRICS[:3], d / "fig_actuator_lag.png")
+        passive_off = beyond["table"]["random"]["passive-off"]["body_acceleration"]
+        keep = []
+        for s, dd in beyond["lag"].items():
+            gain0 = passive_off - dd[0.0]["body_acceleration"]
+            gain20 = passive_off - dd[0.02]["body_acceleration"]
+            if gain0 > 0:
+                keep.append(f"{s} keeps {100 * gain20 / gain0:.0f} %")
+        L += ["", "Share of the body-acceleration benefit over passive-off that survives tau_B = 20 ms: " +
+              (", ".join(keep) if keep else "no strategy beats passive-off here") + ".", "",
+              "![actuator lag](fig_actuator_lag.png)", ""]
+        mc = beyond["mc"]
+        if mc is not None:
+            L += [f"### Monte Carlo ranking on the random road ({len(mc.per_realisation)} realisations, paired)", "",
+                  "| rank | strategy | body acc. RMS mean [95 % CI] | a_w mean | tire load mean |", "|---|---|---|---|---|"]
+            order = sorted(mc.summary, key=lambda s: mc.summary[s]["body_acceleration"]["mean"])
+            for i, s in enumerate(order, 1):
+                b = mc.summary[s]["body_acceleration"]
+                L.append(f"| {i} | {s} | {_fmt(b['mean'])} [{_fmt(b['ci95'][0])}, {_fmt(b['ci95'][1])}] | "
+                         f"{_fmt(mc.summary[s]['weighted_body_acceleration']['mean'])} | "
+                         f"{_fmt(mc.summary[s]['dynamic_tire_load']['mean'])} |")
+            ns = [f"{a} vs {b}" for a, b in zip(order, order[1:])
+                  if not (mc.paired.get(f"{a} - {b}") or mc.paired.get(f"{b} - {a}"))["body_acceleration"]["significant"]]
+            L += ["", "Neighbours in this ranking whose paired difference is not significant: " +
+                  (", ".join(ns) if ns else "none") + ".", ""]
+    # 7 interpretations
+    L += ["## 7. Interpretations of the paper and their effect", "",
           "Each decision is argued in docs/interpretations.md.", ""]
     for title, effect in _interpretation_entries():
         L.append(f"- **{title}** — {effect}")

@@ -71,3 +71,20 @@ def plot_fields(results: dict, path, title: str = "", t_max: float | None = None
         fig.suptitle(title)
     _save(fig, path)
     plt.close(fig)
+
+
+def plot_lag_sweep(lag: dict, metrics, path, title: str = "random road: effect of the field actuator's lag"):
+    """Each metric against tau_B [ms], one line per strategy (``lag[strategy][tau] -> metrics``)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.6 * len(metrics), 3.8), squeeze=False)
+    for ax, m in zip(axes[0], metrics):
+        for s, d in lag.items():
+            taus = sorted(d)
+            ax.plot([1e3 * t for t in taus], [d[t][m] for t in taus], "o-", ms=3, label=s)
+        ax.set_xlabel("tau_B [ms]")
+        ax.set_ylabel(m.replace("_", " "))
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)

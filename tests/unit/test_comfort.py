@@ -1,0 +1,93 @@
+"""ISO 2631-1 Wk weighting, VDV, tire load, field actuator and the added controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from msrubber.control import LTIPlant, closed_loop_matrices, lqr_gain
+from msrubber.control.strategies import ALL_STRATEGIES, ALL_STATES, make_strategy, paper_strategy
+from msrubber.roads import bump_road, random_road
+from msrubber.simulation import Simulation
+from msrubber.vehicle import hinf_plant_matrices
+from msrubber.vehicle.actuator import FieldActuator
+from msrubber.vehicle.comfort import dynamic_tire_load, vdv, weighted_acceleration, weighted_rms, wk_magnitude
+
+# ISO 2631-1:1997, Table 3: Wk weighting factors x 1000 at the nominal one-third-octave band frequencies
+ISO_WK = {0.1: 31.2, 0.125: 48.6, 0.16: 79.0, 0.2: 121, 0.25: 182, 0.315: 263, 0.4: 352, 0.5: 418, 0.63: 459,
+          0.8: 477, 1: 482, 1.25: 484, 1.6: 494, 2: 531, 2.5: 631, 3.15: 804, 4: 967, 5: 1039, 6.3: 1054, 8: 1036,
+          10: 988, 12.5: 902, 16: 768, 20: 636, 25: 513, 31.5: 405, 40: 314, 50: 246, 63: 186, 80: 132, 100: 88.7,
+          125: 54.0, 160: 28.5, 200: 15.2, 250: 7.9, 315: 3.98, 400: 1.95}
+
+
+def test_wk_matches_the_standard_table():
+    f = np.array(list(ISO_WK))
+    table = np.array(list(ISO_WK.values())) / 1000
+    assert np.max(np.abs(wk_magnitude(f) / table - 1)) < 0.005  # the table's three digits: <= 0.3 % seen
+
+
+@pytest.mark.parametrize("f", [0.5, 1.0, 5.0, 12.5, 31.5, 63.0, 80.0])
+def test_digital_weighting_is_accurate_in_the_usable_band(f):
+    dt = 1e-3
+    t = np.arange(0, 30, dt)
+    aw = weighted_acceleration(np.sin(2 * np.pi * f * t), dt)
+    steady = aw[t > 10]
+    assert np.sqrt(np.mean(steady**2)) / np.sqrt(0.5) == pytest.approx(float(wk_magnitude([f])[0]), rel=0.01)
+
+
+def test_vdv_and_weighted_rms_of_a_sine():
+    dt, f = 1e-3, 5.0
+    t = np.arange(0, 40, dt)
+    a = 2.0 * np.sin(2 * np.pi * f * t)
+    w = float(wk_magnitude([f])[0])
+    assert weighted_rms(a, dt) == pytest.approx(2.0 * w / np.sqrt(2), rel=0.01)
+    # VDV of a sine of amplitude A over T: A (3T/8)^(1/4)
+    assert vdv(a, dt) == pytest.approx(2.0 * w * (3 * 40 / 8) ** 0.25, rel=0.01)
+
+
+def test_dynamic_tire_load_definition():
+    x = np.array([0.001, -0.001])
+    assert dynamic_tire_load(x, 2e5, 400.0, 50.0) == pytest.approx(2e5 * 0.001 / (450 * 9.80665))
+
+
+@pytest.mark.parametrize("name", ALL_STRATEGIES)
+def test_zero_lag_reproduces_the_ideal_field_exactly(name):
+    road = random_road(seed=1, duration=1.0)
+    K = lqr_gain(LTIPlant(**hinf_plant_matrices(measure=ALL_STATES)))
+    a = Simulation(make_strategy(name, lqr_gain=K), road).run()
+    b = Simulation(make_strategy(name, lqr_gain=K), road, actuator=FieldActuator(tau_B=0.0)).run()
+    assert np.array_equal(a.body_acceleration, b.body_acceleration) and np.array_equal(a.field_T, b.field_T)
+
+
+def test_lag_and_slew_shape_the_field():
+    road = random_road(seed=1, duration=1.0)
+    ideal = Simulation(paper_strategy("skyhook"), road).run()
+    lagged = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=0.02)).run()
+    slewed = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(slew_rate=10.0)).run()
+    assert set(np.unique(ideal.field_T)) <= {0.0, 0.83}
+    assert len(np.unique(lagged.field_T)) > 10  # the lag fills in the switching
+    assert np.max(np.abs(np.diff(slewed.field_T))) <= 10.0 * road.dt * (1 + 1e-9)
+    assert lagged.rms["body_acceleration"] != ideal.rms["body_acceleration"]
+
+
+def test_coil_energy():
+    road = bump_road(duration=1.0)
+    on = Simulation(paper_strategy("passive-on"), road).run()
+    act = FieldActuator()
+    assert on.coil_energy == pytest.approx(act.resistance * (0.83 / act.tesla_per_ampere) ** 2 * 1.0, rel=1e-9)
+    assert Simulation(paper_strategy("passive-off"), road).run().coil_energy == 0.0
+
+
+def test_lqr_stabilises_the_linear_quarter_car():
+    plant = LTIPlant(**hinf_plant_matrices(measure=ALL_STATES))
+    K = lqr_gain(plant)
+    A_cl = closed_loop_matrices(plant, -K)[0]
+    assert np.all(np.linalg.eigvals(A_cl).real < 0)
+
+
+def test_new_controllers_signs():
+    """Skyhook pushes against the body velocity, groundhook against the wheel velocity."""
+    sky = make_strategy("skyhook-continuous")
+    gh = make_strategy("groundhook")
+    assert sky.kernel_spec(0, 0.83)[2][2] > 0  # u = c dz_s/dt: the body feels -u
+    assert gh.kernel_spec(0, 0.83)[2][3] < 0  # u = -c dz_t/dt: the wheel feels +u
