@@ -107,5 +107,7 @@ def test_montecarlo_cli_json_keys(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["realizations"] == 4 and out["compute_time_s"] > 0
-    assert set(out["strategies"]) == {"passive-on", "passive-off", "skyhook", "hinf", "active"}
+    assert set(out["strategies"]) == {"passive-on", "passive-off", "skyhook", "hinf", "active", "skyhook-continuous",
+                                      "groundhook", "hybrid", "lqr"}
+    assert {"weighted_body_acceleration", "vdv", "dynamic_tire_load"} <= set(out["strategies"]["hinf"])
     assert set(out["strategies"]["hinf"]["body_acceleration"]) == {"mean", "std", "ci95"}
