@@ -10,8 +10,6 @@ import statistics
 import time
 import warnings
 
-import numpy as np
-
 from _common import median_time
 
 

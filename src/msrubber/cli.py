@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
-
 import click
 import numpy as np
 
@@ -492,8 +490,6 @@ def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out):
 
 
 def _gain(gain: str, seed: int):
-    from .control.strategies import PAPER_STRATEGIES  # noqa: F401  (names documented in --help)
-
     if gain == "paper":
         return PAPER_HINF_K
     if gain in ("design", "lmi"):

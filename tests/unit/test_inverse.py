@@ -77,8 +77,6 @@ def test_root_nearest_previous_field():
     rng = np.random.default_rng(3)
     p, G, eta, exact = MODEL.kernel_arguments
     decay, gain = mk.maxwell_coefficients(G, eta, DT, exact)
-    from msrubber.inverse import kernels as ik
-
     grid = np.linspace(0, 0.83, 400)
     for _ in range(3000):
         path = [(rng.uniform(-0.08, 0.08), rng.uniform(0, 1.2)) for _ in range(rng.integers(2, 8))]

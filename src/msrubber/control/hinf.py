@@ -463,7 +463,6 @@ def synthesize_sof_hinf(
     """
     t0 = time.perf_counter()
     notes: list[str] = []
-    d = plant.dims
     if K0 is None:
         K_init = stabilizing_gain(plant, seed=seed)
     else:

@@ -13,18 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..vehicle.quarter_car import MEASUREMENTS
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
            "gain_row", "PAPER_STRATEGIES", "paper_strategy", "ALL_STRATEGIES", "make_strategy"]
 
-#: measured outputs by name -> row over the extended state (same names as the quarter-car plant)
-MEASUREMENT_ROWS = {
-    "suspension-deflection": (1.0, 0.0, 0.0, 0.0),
-    "tire-deflection": (0.0, 1.0, 0.0, 0.0),
-    "body-velocity": (0.0, 0.0, 1.0, 0.0),
-    "wheel-velocity": (0.0, 0.0, 0.0, 1.0),
-    "suspension-velocity": (0.0, 0.0, 1.0, -1.0),
-}
+#: measured outputs by name -> row over the extended state (the quarter car's x of Eq. 26)
+MEASUREMENT_ROWS = MEASUREMENTS
 
 
 def gain_row(K, measure) -> np.ndarray:

@@ -10,16 +10,13 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Iterable, Mapping
 
 import numpy as np
 
 from .._io import read_csv_columns
-from ..exceptions import DataError
 
 __all__ = ["MODULUS_COLUMNS", "ModulusData", "read_csv_columns", "read_modulus_csv", "rows_to_csv"]
 

@@ -20,6 +20,7 @@ import numpy as np
 from ..exceptions import InputError
 from ..materials.kernels import maxwell_coefficients
 from ..materials.model import MaterialState, MSRubber
+from ..materials.model import _finite as _finite_checked
 from . import kernels
 
 __all__ = ["InverseResult", "InverseOptions", "required_field", "required_field_batch", "inverse_along_path"]
@@ -195,14 +196,11 @@ def inverse_along_path(model: MSRubber, strain, target_stress, dt, method: Metho
                                     eta, exact, np.array(st.vector))
 
 
+_UNITS = {"strain": "-", "target stress": "Pa", "dt": "s"}
+
+
 def _finite(name, v) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {v!r} is not a number") from None
-    if not math.isfinite(x):
-        raise InputError(f"{name} = {v!r} is not finite")
-    return x
+    return _finite_checked(name, v, _UNITS.get(name, "SI"))
 
 
 def _array(name, v, n) -> np.ndarray:
