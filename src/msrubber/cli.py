@@ -65,9 +65,10 @@ def cli():
     """msrubber: magneto-sensitive rubber for semi-active vibration control.
 
     Implements the chain of Wang et al. (2021), Front. Mater. 8:659780: the constitutive model of MS
-    rubber, its dynamic modulus, and (as they land) identification, the inverse model, H-infinity
-    static output feedback and quarter-car simulation. All quantities are SI: strain [-], stress and
-    modulus [Pa], flux density [T], frequency [Hz], time [s].
+    rubber and its dynamic modulus, identification from rheometer data, the inverse model,
+    H-infinity static output feedback, quarter-car simulation, Monte Carlo and sweeps. Start with
+    `msrubber reproduce`. All quantities are SI: strain [-], stress and modulus [Pa], flux density
+    [T], frequency [Hz], time [s], speed [km/h] at the command line.
     """
 
 
