@@ -64,32 +64,32 @@ def _kind(name: str) -> str:
     return name
 
 
-def _to_x(name, v):
-    kind, _, _ = _BOUNDS[_kind(name)]
-    if kind == "log":
-        return math.log(v)
-    if kind == "log1p":
-        return math.log1p(v)
-    return math.log(v / (1 - v))
-
-
-def _from_x(name, x):
-    kind, _, _ = _BOUNDS[_kind(name)]
-    if kind == "log":
-        return math.exp(x)
-    if kind == "log1p":
-        return math.expm1(x)
+def _logistic(x):
     return 1.0 / (1.0 + math.exp(-x))
 
 
+#: internal coordinate x of each kind: (x from value, value from x, d value / d x)
+_TRANSFORMS = {
+    "log": (math.log, math.exp, math.exp),
+    "log1p": (math.log1p, math.expm1, math.exp),
+    "logit": (lambda v: math.log(v / (1 - v)), _logistic, lambda x: _logistic(x) * (1 - _logistic(x))),
+}
+
+
+def _transform(name):
+    return _TRANSFORMS[_BOUNDS[_kind(name)][0]]
+
+
+def _to_x(name, v):
+    return _transform(name)[0](v)
+
+
+def _from_x(name, x):
+    return _transform(name)[1](x)
+
+
 def _dv_dx(name, x):
-    kind, _, _ = _BOUNDS[_kind(name)]
-    if kind == "log":
-        return math.exp(x)
-    if kind == "log1p":
-        return math.exp(x)
-    s = 1.0 / (1.0 + math.exp(-x))
-    return s * (1 - s)
+    return _transform(name)[2](x)
 
 
 def _x_bounds(names):
