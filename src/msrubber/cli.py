@@ -442,14 +442,19 @@ PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, 
 @click.option("--measure", default="tire-deflection,body-velocity", show_default=True,
               help="Measured outputs y, comma-separated, from: suspension-deflection, tire-deflection, "
                    "body-velocity, wheel-velocity, suspension-velocity (quarter car only).")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), default=None,
+@click.option("--plant", "plant_files", type=click.Path(dir_okay=False), multiple=True,
               help="Design for any plant instead: a JSON file with the matrices A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw "
-                   "as nested lists (missing D matrices are zero).")
+                   "as nested lists (missing D matrices are zero). Repeat it for one gain that stabilises every "
+                   "plant and minimises the largest norm (all plants need the same nu and ny).")
+@click.option("--structure", "structure_file", type=click.Path(dir_okay=False), default=None,
+              help="Structured gain: a JSON file with a nested list of K's shape (1 free, 0 fixed at zero), or "
+                   "{\"mask\": [[...]], \"fixed\": [[...]]} with the values of the fixed entries (plant units).")
 @click.option("--k0", type=FLOATS, default=None,
               help="Initial stabilising gain, row-major nu x ny, comma-separated. Default: 0 if A is stable, "
                    "else a minimiser of the closed-loop spectral abscissa.")
-@click.option("--max-iter", type=click.IntRange(0, 10_000), default=100, show_default=True,
-              help="Maximum coordinate-descent (LMI) iterations.")
+@click.option("--max-iter", type=click.IntRange(0, 10_000), default=20, show_default=True,
+              help="Maximum coordinate-descent (LMI) iterations (the paper's method; its gain is one start of the "
+                   "nonsmooth stage).")
 @click.option("--no-refine", is_flag=True, help="Skip the nonsmooth refinement on the exact H-infinity norm.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the random starts.")
 @click.option("--max-gain-norm", type=Quantity("", 0.0, low_open=True), default=None,
@@ -458,23 +463,27 @@ PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, 
 @click.option("--solver", type=click.Choice(["CLARABEL", "SCS"]), default=None,
               help="SDP solver (default: Clarabel, then SCS).")
 @click.option("--json", "as_json", is_flag=True,
-              help="Print one JSON object: gamma, K, stable, lmi_gamma, iterations, ... (and measured, "
-                   "paper_K_norm for the quarter car).")
+              help="Print one JSON object: gamma (the largest over the plants), gammas (one per plant), K, "
+                   "full_order_gamma, stable, lmi_gamma, iterations, structure, ... (and measured, paper_K_norm for "
+                   "the quarter car).")
 @click.option("--plot", type=click.Path(dir_okay=False), callback=_out_file, default=None,
               help="Figure 8: |T| from road velocity to body acceleration, suspension and tire deflection, open "
                    "vs closed loop (PNG; quarter car only).")
 @click.option("--csv", "csv_out", type=click.Path(dir_okay=False), callback=_out_file, default=None,
               help="Write the frequency responses as CSV (frequency_Hz and one column per output and loop).")
-def hinf(alpha, beta, measure, plant_file, k0, max_iter, no_refine, seed, max_gain_norm, solver, as_json, plot, csv_out):
+def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_refine, seed, max_gain_norm, solver, as_json,
+         plot, csv_out):
     """H-infinity static output feedback u = K y, by LMI coordinate descent plus nonsmooth refinement.
 
     The reported gamma is always the exact closed-loop H-infinity norm of the returned K (computed
-    with python-control, independently of the LMIs). Units of K follow the plant: for the quarter car,
-    u [N] and y in [m] or [m/s], so K is in [N/m] and [N s/m].
+    with python-control, independently of the LMIs); with several --plant files it is the largest
+    over them, and gammas lists each. Units of K follow the plant: for the quarter car, u [N] and y
+    in [m] or [m/s], so K is in [N/m] and [N s/m]. full_order_gamma is the full-order optimum
+    (hinfsyn), the bound that no controller beats, where the plant is regular (else null).
     """
-    from .control import LTIPlant, closed_loop_hinf_norm, load_plant, synthesize_sof_hinf
+    from .control import LTIPlant, closed_loop_hinf_norm, load_plant, load_structure, synthesize_sof_hinf
 
-    quarter_car = plant_file is None
+    quarter_car = not plant_files
     extra = {}
     if quarter_car:
         from .vehicle import hinf_plant_matrices
@@ -484,15 +493,21 @@ def hinf(alpha, beta, measure, plant_file, k0, max_iter, no_refine, seed, max_ga
     else:
         if plot:
             raise click.UsageError("--plot draws the quarter car's Figure 8; use --csv with --plant")
-        plant = load_plant(plant_file)
-    design = synthesize_sof_hinf(plant, K0=None if k0 is None else np.array(k0), max_iter=max_iter,
-                                 refine=not no_refine, seed=seed, solver=solver, max_gain_norm=max_gain_norm)
+        plants = [load_plant(f) for f in plant_files]
+        plant = plants[0]
+    nu, ny = plant.dims["nu"], plant.dims["ny"]
+    structure = None if structure_file is None else load_structure(structure_file, (nu, ny))
+    design = synthesize_sof_hinf(plant if quarter_car else plants, K0=None if k0 is None else np.array(k0),
+                                 structure=structure, max_iter=max_iter, refine=not no_refine, seed=seed,
+                                 solver=solver, max_gain_norm=max_gain_norm)
     if quarter_car:
         extra["measured"] = list(names)
         extra["alpha"], extra["beta"] = alpha, beta
         if len(names) == 2:
             pk = closed_loop_hinf_norm(plant, np.array([PAPER_HINF_K])).norm
             extra["paper_K_norm"] = pk if np.isfinite(pk) else None  # null: the published K is unstable here
+    if csv_out and not quarter_car and len(plants) > 1:
+        raise click.UsageError("--csv writes one plant's frequency responses; give one --plant with --csv")
     if plot or csv_out:
         from .control import closed_loop_frequency_response
 
@@ -524,17 +539,25 @@ def hinf(alpha, beta, measure, plant_file, k0, max_iter, no_refine, seed, max_ga
 
             plot_frequency_responses(cols, labels, plot, title=f"gamma = {design.gamma:.4g}, K = {np.round(design.K.ravel(), 1).tolist()}")
     K_out = design.K.ravel().tolist() if design.K.shape[0] == 1 else design.K.tolist()
-    out = {"gamma": design.gamma, "K": K_out, "stable": design.stable, "lmi_gamma": design.lmi_gamma,
-           "iterations": design.iterations, "lmi_exact_gamma": design.lmi_exact_gamma,
+    lmi_gamma = design.lmi_gamma if np.isfinite(design.lmi_gamma) else None  # null: no reliable LMI solution
+    out = {"gamma": design.gamma, "K": K_out, "stable": design.stable, "lmi_gamma": lmi_gamma,
+           "iterations": design.iterations,
+           "lmi_exact_gamma": design.lmi_exact_gamma if np.isfinite(design.lmi_exact_gamma) else None,
            "lmi_K": design.lmi_K.ravel().tolist() if design.K.shape[0] == 1 else design.lmi_K.tolist(),
            "initial_gamma": design.initial_gamma, "refined": design.refined, "gamma_log": design.gamma_log,
            # null when the peak is the feedthrough, at infinite frequency
            "peak_frequency_rad_s": design.peak_frequency if np.isfinite(design.peak_frequency) else None,
-           "compute_time_s": design.compute_time_s, "solver": design.solver, "notes": design.notes, **extra}
+           "compute_time_s": design.compute_time_s, "solver": design.solver, "notes": design.notes,
+           "gammas": list(design.gammas), "full_order_gamma": design.full_order_gamma,
+           "structure": design.structure.to_dict(), "evaluations": design.evaluations, **extra}
     if as_json:
         _emit_json(out)
         return
     click.echo(f"certified gamma = {design.gamma:.6g} (exact closed-loop H-infinity norm; stable: {design.stable})")
+    if len(design.gammas) > 1:
+        click.echo("per plant: " + ", ".join(f"{g:.6g}" for g in design.gammas))
+    if design.full_order_gamma is not None:
+        click.echo(f"full-order optimum (hinfsyn): {design.full_order_gamma:.6g} (no controller does better)")
     click.echo(f"K = {np.array2string(design.K, precision=6)}")
     click.echo(f"LMI coordinate descent: bound {design.lmi_gamma:.6g} after {design.iterations} iterations "
                f"(exact norm of its gain {design.lmi_exact_gamma:.6g}); refinement improved: {design.refined}")
@@ -593,7 +616,7 @@ def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out, quiet):
 def _gain(gain: str, seed: int):
     if gain == "paper":
         return PAPER_HINF_K
-    if gain in ("design", "lmi"):
+    if gain in ("design", "decentralised", "lmi"):  # one device: decentralised is the full design
         from .control import LTIPlant, synthesize_sof_hinf
         from .vehicle import hinf_plant_matrices
 
@@ -601,7 +624,8 @@ def _gain(gain: str, seed: int):
         return tuple((d.K if gain == "design" else d.lmi_K).ravel())
     vals = FLOATS.convert(gain, None, None)
     if len(vals) != 2:
-        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'lmi' or two gains K1,K2", param_hint="--gain")
+        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2",
+                                 param_hint="--gain")
     return vals
 
 
@@ -635,19 +659,24 @@ def _track_options(f):
 
 
 def _vehicle_gain(gain, seed, model):
-    """The hinf/active gain of a vehicle: the published K at every corner, two numbers for every corner, or
-    a centralised design for the vehicle plant (bounded at 1e5 in plant units, docs V2)."""
+    """The hinf/active gain of a vehicle: the published K at every corner, two numbers for every corner, a
+    centralised design for the vehicle plant, or a decentralised one (each device on its own corner's tire
+    deflection and body velocity); designs are bounded at 1e5 in plant units (docs V2)."""
     if gain == "paper":
         return PAPER_HINF_K
-    if gain in ("design", "lmi"):
-        from .control import LTIPlant, synthesize_sof_hinf
+    if gain in ("design", "decentralised", "lmi"):
+        from .control import GainStructure, LTIPlant, synthesize_sof_hinf
         from .vehicle.model import VEHICLE_MAX_GAIN_NORM, vehicle_hinf_plant
 
-        d = synthesize_sof_hinf(LTIPlant(**vehicle_hinf_plant(model)), seed=seed, max_gain_norm=VEHICLE_MAX_GAIN_NORM)
-        return (d.K if gain == "design" else d.lmi_K).ravel().tolist()
+        # the vehicle plant measures (tire deflection, body velocity) per device, in device order
+        structure = GainStructure.block_diagonal([(1, 2)] * model.n_devices) if gain == "decentralised" else None
+        d = synthesize_sof_hinf(LTIPlant(**vehicle_hinf_plant(model)), seed=seed, structure=structure,
+                                max_gain_norm=VEHICLE_MAX_GAIN_NORM)
+        return (d.K if gain != "lmi" else d.lmi_K).ravel().tolist()
     vals = FLOATS.convert(gain, None, None)
     if len(vals) != 2:
-        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'lmi' or two gains K1,K2 for every corner",
+        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2 for "
+                                 "every corner",
                                  param_hint="--gain")
     return vals
 
@@ -718,9 +747,11 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
 @_road_options
 @click.option("--params", "params", default=None, metavar="FILE.json|NAME",
               help="Material parameters (Maxwell model). Default: wang2021-round3.")
-@click.option("--gain", default="paper", show_default=True, metavar="paper|design|lmi|K1,K2",
+@click.option("--gain", default="paper", show_default=True, metavar="paper|design|decentralised|lmi|K1,K2",
               help="Gain of hinf and active on (tire deflection, body velocity): the published K, our certified "
-                   "design, our LMI gain, or two numbers [N/m, N s/m].")
+                   "design (for a half or full car: centralised, every device on every corner's sensors), a "
+                   "decentralised design (each device on its own corner's sensors), our LMI gain, or two numbers "
+                   "[N/m, N s/m].")
 @click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
               help="hinf: the rubber supplies 8000 N/m * deflection + u, or u alone (docs S3).")
 @click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True,
@@ -837,7 +868,7 @@ def _mc_options(f):
                      help="Run on a Dask distributed cluster (or set MSRUBBER_DASK_SCHEDULER).")(f)
     f = click.option("--workers", type=click.IntRange(1, 1024), default=None,
                      help="Local worker processes (default: all cores).")(f)
-    f = click.option("--gain", default="paper", show_default=True, metavar="paper|design|lmi|K1,K2",
+    f = click.option("--gain", default="paper", show_default=True, metavar="paper|design|decentralised|lmi|K1,K2",
                      help="Gain of hinf and active (see simulate --gain).")(f)
     f = click.option("--seed", type=SEED, default=0, show_default=True, help="Job seed; road seeds derive from it.")(f)
     f = click.option("--duration", type=DURATION, default=5.0, show_default=True, help="Length of each road [s].")(f)

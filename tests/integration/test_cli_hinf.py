@@ -54,3 +54,60 @@ def test_bad_plants_exit_2_one_line(tmp_path, plant, needle):
     r = run("hinf", "--plant", str(f), "--json")
     assert r.returncode == 2 and needle in r.stderr
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr and r.stdout == ""
+
+
+def _write_plant(path, **car):
+    from dataclasses import replace
+
+    from msrubber.vehicle import WANG2021_QUARTER_CAR
+
+    m = {k: v.tolist() for k, v in hinf_plant_matrices(car=replace(WANG2021_QUARTER_CAR, **car)).items()}
+    path.write_text(json.dumps(m))
+    return str(path)
+
+
+def test_several_plants_and_a_structure(tmp_path):
+    """--plant twice: gamma is the largest of gammas, K one gain; --structure keeps the fixed entry."""
+    from msrubber.control import closed_loop_hinf_norm, load_plant
+
+    a = _write_plant(tmp_path / "light.json", m_s=200.0)
+    b = _write_plant(tmp_path / "heavy.json", m_s=450.0)
+    st = tmp_path / "structure.json"
+    st.write_text(json.dumps({"mask": [[1, 1]], "fixed": [[0, 0]]}))
+    r = run("hinf", "--plant", a, "--plant", b, "--structure", str(st), "--max-iter", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("gamma", "gammas", "K", "full_order_gamma", "structure"):
+        assert key in out
+    assert len(out["gammas"]) == 2 and out["gamma"] == max(out["gammas"])
+    for path, g in zip((a, b), out["gammas"]):
+        assert closed_loop_hinf_norm(load_plant(path), [out["K"]]).norm == pytest.approx(g, rel=1e-6)
+    assert out["full_order_gamma"] is None  # the quarter car measures no noise: a singular problem
+    st.write_text(json.dumps([[0, 1]]))
+    r = run("hinf", "--plant", a, "--structure", str(st), "--max-iter", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["K"][0] == 0.0 and out["structure"]["mask"] == [[0, 1]]
+
+
+@pytest.mark.parametrize("content, needle", [
+    ([[1, 1, 1]], "does not match the gain K"),
+    ([[1, 0.5]], "use 1 for a free entry"),
+    ({"mask": [[1, 1]], "fixed": [[2.0, 0.0]]}, "the entry is free"),
+    ("free", "expected a nested list"),
+])
+def test_bad_structure_exit_2_one_line(tmp_path, content, needle):
+    st = tmp_path / "structure.json"
+    st.write_text(json.dumps(content))
+    r = run("hinf", "--structure", str(st), "--json")
+    assert r.returncode == 2 and needle in r.stderr, r.stderr
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_plants_of_different_gain_shapes_exit_2(tmp_path):
+    a = _write_plant(tmp_path / "a.json")
+    m = {k: v.tolist() for k, v in hinf_plant_matrices(measure=("body-velocity",)).items()}
+    b = tmp_path / "b.json"
+    b.write_text(json.dumps(m))
+    r = run("hinf", "--plant", a, "--plant", str(b), "--json")
+    assert r.returncode == 2 and "same as plant 0" in r.stderr and r.stdout == ""

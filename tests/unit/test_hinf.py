@@ -157,3 +157,125 @@ def test_wrong_dimensions_and_bad_gain():
         synthesize_sof_hinf(plant, K0=np.zeros((2, 2)))
     with pytest.raises(InfeasibleError, match="does not stabilise"):
         synthesize_sof_hinf(plant, K0=[[0.0, -1e5]])  # negative body damping
+
+
+# ----------------------------------------------------------------------------------- beyond one free gain
+def test_exact_gradient_matches_finite_differences(compleib):
+    """The subgradient from the peak's singular vectors is the derivative where the peak is simple."""
+    from msrubber.control import GainStructure, stabilizing_gain
+    from msrubber.control.hinf import _Objective, _scale
+
+    plant = LTIPlant.from_dict(compleib["AC4"])
+    sc = _scale([plant], GainStructure.full(1, 2))
+    f = _Objective(sc)
+    x = sc.free(sc.to_scaled(stabilizing_gain(plant))) * 1.05  # a stable gain, off any optimum
+    value, grad = f(x)
+    fd = np.array([(f(x + h)[0] - f(x - h)[0]) / 2e-6 for h in 1e-6 * np.eye(2)])
+    assert np.isfinite(value)
+    np.testing.assert_allclose(grad, fd, rtol=1e-4)
+
+
+def test_decentralised_structure_is_respected_and_no_better_than_full():
+    from msrubber.control import GainStructure
+
+    plant = LTIPlant(**hinf_plant_matrices())
+    full = synthesize_sof_hinf(plant, max_iter=5)
+    only_velocity = synthesize_sof_hinf(plant, structure=[[0, 1]], max_iter=5)
+    assert only_velocity.K[0, 0] == 0.0
+    assert only_velocity.structure == GainStructure(np.array([[False, True]]), np.zeros((1, 2)))
+    assert only_velocity.gamma >= full.gamma * (1 - 1e-6)
+    # independent check: a one-dimensional search over the free entry with the exact norm
+    best = min(closed_loop_hinf_norm(plant, [[0.0, k]]).norm for k in np.linspace(-2e4, 2e4, 801))
+    assert only_velocity.gamma <= best * (1 + 1e-6)
+
+
+def test_fixed_entry_keeps_its_value():
+    plant = LTIPlant(**hinf_plant_matrices())
+    d = synthesize_sof_hinf(plant, structure={"mask": [[1, 0]], "fixed": [[0.0, 1500.0]]}, max_iter=5)
+    assert d.K[0, 1] == 1500.0
+    best = min(closed_loop_hinf_norm(plant, [[k, 1500.0]]).norm for k in np.linspace(-3e4, 3e4, 1201))
+    assert d.gamma <= best * (1 + 1e-6)
+    assert d.gamma == pytest.approx(closed_loop_hinf_norm(plant, d.K).norm, rel=1e-9)
+
+
+@pytest.mark.parametrize("spec, error", [
+    ([[1, 2]], "use 1 for a free entry"),
+    ([[1]], "does not match"),
+    ({"mask": [[1, 0]], "fixed": [[3.0, 0.0]]}, "the entry is free"),
+    ({"mask": [[0, 0]]}, "no entry of K is free"),
+    ({"fixed": [[0, 0]]}, "needs a 'mask'"),
+    ([["a", 1]], "not a finite number"),
+])
+def test_bad_structures(spec, error):
+    from msrubber import MSRubberError
+
+    with pytest.raises(MSRubberError, match=error):
+        synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), structure=spec, max_iter=0, refine=False)
+
+
+def test_initial_gain_must_respect_structure():
+    from msrubber import InputError
+
+    with pytest.raises(InputError, match="breaks the structure"):
+        synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), K0=[[100.0, 3000.0]], structure=[[0, 1]])
+
+
+def test_several_plants_one_gain():
+    """One gain for a light and a heavy quarter car: gamma is the larger of the two exact norms, and no
+    better than either plant's own design (each is a relaxation of the joint problem)."""
+    from dataclasses import replace
+
+    from msrubber.vehicle import WANG2021_QUARTER_CAR as car
+
+    light = LTIPlant(**hinf_plant_matrices(car=replace(car, m_s=0.7 * car.m_s)), name="light")
+    heavy = LTIPlant(**hinf_plant_matrices(car=replace(car, m_s=1.5 * car.m_s)), name="heavy")
+    joint = synthesize_sof_hinf([light, heavy], max_iter=5)
+    w = np.concatenate([[0.0], np.geomspace(1e-2, 1e4, 3000)])
+    swept = [sigma_max_sweep(p, joint.K, w) for p in (light, heavy)]
+    assert len(joint.gammas) == 2 and joint.gamma == max(joint.gammas)
+    for g, s in zip(joint.gammas, swept):
+        assert s <= g * (1 + 1e-9) and s >= g * (1 - 1e-3)
+    for p in (light, heavy):
+        assert joint.gamma >= synthesize_sof_hinf(p, max_iter=5).gamma * (1 - 1e-6)
+    same = synthesize_sof_hinf([light, light], max_iter=5)
+    assert same.gamma == pytest.approx(synthesize_sof_hinf(light, max_iter=5).gamma, rel=1e-3)
+
+
+def test_plants_must_share_the_gain_shape():
+    a = LTIPlant(**hinf_plant_matrices())
+    b = LTIPlant(**hinf_plant_matrices(measure=("body-velocity",)))
+    with pytest.raises(DimensionError, match="same as plant 0"):
+        synthesize_sof_hinf([a, b])
+
+
+def test_full_order_bound_against_hinfsyn_and_below_every_static_gain():
+    """On a regular plant the bound is python-control's hinfsyn value, and the static design is above it;
+    a singular plant (Dyw = 0) gets none, with the reason."""
+    import control as ct
+
+    from msrubber.control import full_order_hinf_gamma
+
+    rng = np.random.default_rng(7)
+    plant = random_plant(rng)
+    d = synthesize_sof_hinf(plant, max_iter=5)
+    P = ct.ss(plant.A, np.hstack([plant.Bw, plant.Bu]), np.vstack([plant.Cz, plant.Cy]),
+              np.block([[plant.Dzw, plant.Dzu], [plant.Dyw, np.zeros((plant.Cy.shape[0], plant.Bu.shape[1]))]]))
+    K, CL, gam, _ = ct.hinfsyn(P, plant.Cy.shape[0], plant.Bu.shape[1])
+    assert d.full_order_gamma == pytest.approx(float(gam), rel=1e-9)
+    assert float(ct.norm(CL, "inf")) <= d.full_order_gamma * (1 + 1e-6)  # the bound is attained by a controller
+    assert d.gamma >= d.full_order_gamma * (1 - 1e-6)
+    g, why = full_order_hinf_gamma(LTIPlant(**hinf_plant_matrices()))
+    assert g is None and "Dyw" in why
+
+
+def test_gradient_sampling_leaves_a_kink():
+    """f(x) = |x0| + 10 |x1 - x0|: BFGS stalls on the kink x1 = x0; gradient sampling reaches the minimum 0."""
+    from msrubber.control.hinf import _gradient_sampling
+
+    def f(x):
+        s0, s1 = np.sign(x[0]), np.sign(x[1] - x[0])
+        return abs(x[0]) + 10 * abs(x[1] - x[0]), np.array([s0 - 10 * s1, 10 * s1])
+
+    x, fx = _gradient_sampling(f, np.array([1.0, 1.0]), f(np.array([1.0, 1.0]))[0], np.random.default_rng(0),
+                               radii=(1e-1, 1e-2, 1e-3, 1e-4), max_iter=200, max_evals=20000)
+    assert fx < 1e-3

@@ -1,25 +1,34 @@
-"""H-infinity static-output-feedback synthesis for any LTI plant.
+"""H-infinity static-output-feedback synthesis for any LTI plant, or several at once, with structured gains.
 
-Two stages, both on plain matrices (:class:`~msrubber.control.plant.LTIPlant`):
+The problem: find a static gain ``u = K y`` (K of shape nu x ny, some entries possibly fixed by a
+:class:`~msrubber.control.structure.GainStructure`) that stabilises every plant and minimises the
+largest closed-loop H-infinity norm ``max_i ||T_zw,i(K)||_inf``. It is nonconvex and nonsmooth; the
+methods are those of HIFOO (Burke, Henrion, Lewis & Overton 2006, IFAC ROCOND, doi:10.3182/20060705-3-FR-2907.00059)
+and hinfstruct (Apkarian & Noll 2006, IEEE TAC 51(1):71-86, doi:10.1109/TAC.2005.860290):
 
-1. **Coordinate descent over LMIs** (the paper's method, Eq. 29; Ebihara, Peaucelle & Arzelier 2015,
+1. **Stabilisation.** ``K = 0`` (or the fixed part of the structure) where it stabilises every plant;
+   otherwise the minimiser of the largest closed-loop spectral abscissa, by the BFGS below.
+2. **Coordinate descent over LMIs** (the paper's method, Eq. 29; Ebihara, Peaucelle & Arzelier 2015,
    *S-Variable Approach to LMI-Based Robust Control*, Springer, doi:10.1007/978-1-4471-6606-1). The
    bounded-real-lemma matrix inequality is bilinear in (P, K). With K fixed it is an LMI in (P, gamma);
-   with P fixed it is an LMI in (K, gamma). Alternating the two never increases the bound gamma, since
-   the previous point stays feasible. The LMIs are solved by cvxpy with Clarabel (SCS as a fallback).
-2. **Refinement on the exact norm** (beyond the paper, in the manner of HIFOO and hinfstruct): BFGS with
-   a weak-Wolfe line search (Lewis & Overton 2013, Math. Program. 141:135-163,
-   doi:10.1007/s10107-012-0514-2) on ``K -> ||T_zw(K)||_inf``, whose gradient at the peak frequency is
-   ``Re(Y v u^H Z)^T``. SciPy's BFGS assumes a smooth objective (strong Wolfe), so the line search is
-   written here; it is short and it is what makes BFGS robust on nonsmooth max-singular-value functions.
+   with P fixed it is an LMI in (K, gamma) (one P per plant, one K and one gamma for all). Alternating
+   the two never increases the bound gamma, since the previous point stays feasible. The LMIs are solved
+   by cvxpy with Clarabel (SCS as a fallback for the first one). Every bound is checked against the
+   exact norm of its own gain: an SDP answer below it (an inaccurate solve) ends the descent.
+3. **Nonsmooth optimisation of the exact norm** from several starts (the stabilising gain, the LMI gain,
+   seeded random gains, stabilised where needed): BFGS with a weak-Wolfe line search (Lewis & Overton
+   2013, Math. Program. 141:135-163, doi:10.1007/s10107-012-0514-2) on ``x -> max_i ||T_zw,i||_inf``,
+   whose gradient with respect to the free entries of K at the peak frequency is ``Re(Y v u^H Z)^T``
+   (exact, from the singular vectors; no finite differences), then gradient sampling (Burke, Lewis &
+   Overton 2005, SIAM J. Optim. 15(3):751-779, doi:10.1137/030601296) from the best point, which moves
+   off kinks where the peak is reached at several frequencies or plants and BFGS stalls. SciPy's
+   optimisers assume a smooth objective (strong Wolfe), so these two are written here; they are short.
 
 Every reported gamma is the exact closed-loop norm of the returned gain (SLICOT AB13DD through
-python-control), never an LMI bound.
-
-Initial gain: ``K0`` if given (it must stabilise); otherwise ``K = 0`` when A is stable; otherwise the
-minimiser of the closed-loop spectral abscissa, found by the same BFGS from seeded random starts. A
-plant whose unstable modes are uncontrollable from u or unobservable from y is rejected at once (no
-static output feedback can move those modes).
+python-control), never an LMI bound. A plant whose unstable modes are uncontrollable from u or
+unobservable from y is rejected at once (no static output feedback can move those modes). The
+full-order optimum (python-control's ``hinfsyn``, where the plant is regular) is reported as the lower
+bound that no static gain can beat.
 """
 
 from __future__ import annotations
@@ -27,14 +36,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
-from ..exceptions import InfeasibleError, InputError, SolverError
+from ..exceptions import DimensionError, InfeasibleError, InputError, SolverError
 from .plant import ClosedLoopNorm, LTIPlant, _check_gain, closed_loop_hinf_norm, closed_loop_matrices
+from .structure import GainStructure
 
-__all__ = ["HinfDesign", "synthesize_sof_hinf", "stabilizing_gain"]
+__all__ = ["HinfDesign", "synthesize_sof_hinf", "stabilizing_gain", "full_order_hinf_gamma"]
 
 
 @dataclass(frozen=True)
@@ -44,13 +55,14 @@ class HinfDesign:
     Attributes
     ----------
     K : numpy.ndarray
-        Gain of ``u = K y``, shape (nu, ny), in the plant's units.
+        Gain of ``u = K y``, shape (nu, ny), in the plants' units.
     gamma : float
-        Certified (exact) closed-loop H-infinity norm of ``K``.
+        Certified (exact) closed-loop H-infinity norm of ``K``: the largest over the plants.
     stable : bool
-        Closed-loop stability of ``K`` (always True for a returned design).
+        Closed-loop stability of ``K`` for every plant (always True for a returned design).
     lmi_gamma : float
-        Best LMI bound of the coordinate descent (for the LMI gain, not necessarily for ``K``).
+        Best LMI bound of the coordinate descent (for the LMI gain, not necessarily for ``K``); nan if
+        the LMIs could not be solved reliably (see ``notes``).
     lmi_K : numpy.ndarray
         Gain at the end of the coordinate descent.
     lmi_exact_gamma : float
@@ -62,13 +74,28 @@ class HinfDesign:
     initial_K, initial_gamma :
         The starting gain and its exact norm.
     refined : bool
-        Whether the nonsmooth refinement improved on the LMI gain.
+        Whether the nonsmooth optimisation improved on the LMI and initial gains.
     peak_frequency : float
-        Frequency of the closed-loop peak gain [rad/s].
+        Frequency of the closed-loop peak gain of the worst plant [rad/s].
     spectral_abscissa : float
-        Largest real part of the closed-loop poles [1/s].
+        Largest real part of the closed-loop poles over the plants [1/s].
     compute_time_s : float
         Wall time of the synthesis [s].
+    solver : str
+        SDP solver of the LMI stage.
+    notes : list of str
+        What the design noticed (a stopped descent, an inaccurate SDP, a gain bound).
+    gammas : tuple of float
+        Exact norm of ``K`` for each plant, in the order given.
+    full_order_gamma : float or None
+        Largest over the plants of the full-order H-infinity optimum (:func:`full_order_hinf_gamma`): a
+        lower bound on any static gain's gamma; None where a plant is not regular (``notes`` says why).
+    structure : GainStructure
+        The structure that ``K`` respects (every entry free for an unstructured design).
+    evaluations : int
+        Exact-norm evaluations of the nonsmooth stage (a measure of work independent of the machine).
+    starts : int
+        Starts of the nonsmooth stage.
     """
 
     K: np.ndarray
@@ -87,6 +114,11 @@ class HinfDesign:
     compute_time_s: float
     solver: str = ""
     notes: list[str] = field(default_factory=list)
+    gammas: tuple[float, ...] = ()
+    full_order_gamma: float | None = None
+    structure: GainStructure | None = None
+    evaluations: int = 0
+    starts: int = 0
 
     def summary(self) -> str:
         return (f"gamma = {self.gamma:.6g} (certified), LMI bound {self.lmi_gamma:.6g} after {self.iterations} "
@@ -96,18 +128,35 @@ class HinfDesign:
 # ----------------------------------------------------------------------------------- scaling
 @dataclass(frozen=True)
 class _Scaled:
-    """A plant in balanced coordinates: x = T xs, u = Su us, y = Sy ys; K = Su Ks Sy^-1."""
+    """Plants in balanced coordinates, ``x = T_i xs``, ``u = Su us``, ``y = Sy ys``; ``K = Su Ks Sy^-1``.
 
-    plant: LTIPlant
-    T: np.ndarray
+    Su and Sy are shared by all plants (one gain); the state balancing is per plant. ``structure`` is
+    in plant units; the diagonal scalings keep the pattern of free entries and scale the fixed values.
+    """
+
+    plants: tuple[LTIPlant, ...]
     Su: np.ndarray
     Sy: np.ndarray
+    structure: GainStructure
 
     def to_scaled(self, K):
         return np.diag(1 / self.Su) @ K @ np.diag(self.Sy)
 
     def from_scaled(self, Ks):
         return np.diag(self.Su) @ Ks @ np.diag(1 / self.Sy)
+
+    @property
+    def fixed_s(self) -> np.ndarray:
+        return self.to_scaled(self.structure.fixed)
+
+    def expand(self, x) -> np.ndarray:
+        """Scaled gain from its free entries."""
+        Ks = self.fixed_s
+        Ks[self.structure.mask] = x
+        return Ks
+
+    def free(self, Ks) -> np.ndarray:
+        return np.asarray(Ks, dtype=float)[self.structure.mask].copy()
 
     def gain_within(self, Ks, max_gain_norm) -> bool:
         """Whether ``Ks`` respects the gain bound: ``||K||_F <= max_gain_norm`` in plant units (if given),
@@ -120,37 +169,42 @@ class _Scaled:
 
     @property
     def a_norm(self) -> float:
-        return float(np.linalg.norm(self.plant.A, 2))
+        return max(float(np.linalg.norm(p.A, 2)) for p in self.plants)
 
 
-def _scale(plant: LTIPlant) -> _Scaled:
+def _scale(plants: Sequence[LTIPlant], structure: GainStructure) -> _Scaled:
     # balancing improves the conditioning of the SDPs (the quarter car mixes 1e-3 and 4e3 entries);
     # the H-infinity norm and the set of static gains are invariant under these changes of variables
-    _, t = sla.matrix_balance(plant.A, permute=False, separate=True)
-    T = np.diag(t[0])
-    Ti = np.diag(1.0 / t[0])
-    Bu = Ti @ plant.Bu
-    Cy = plant.Cy @ T
-    su = 1.0 / np.maximum(np.linalg.norm(Bu, axis=0), 1e-300)
-    sy = np.maximum(np.linalg.norm(np.hstack([Cy, plant.Dyw]), axis=1), 1e-300)
-    Su, Sy = su, sy
-    scaled = LTIPlant(
-        A=Ti @ plant.A @ T, Bw=Ti @ plant.Bw, Bu=Bu * Su, Cz=plant.Cz @ T, Dzw=plant.Dzw, Dzu=plant.Dzu * Su,
-        Cy=(Cy.T / Sy).T, Dyw=(plant.Dyw.T / Sy).T, name=plant.name,
-    )
-    return _Scaled(scaled, T, Su, Sy)
+    balanced = []
+    log_su, log_sy = [], []
+    for plant in plants:
+        _, t = sla.matrix_balance(plant.A, permute=False, separate=True)
+        T, Ti = np.diag(t[0]), np.diag(1.0 / t[0])
+        Bu, Cy = Ti @ plant.Bu, plant.Cy @ T
+        log_su.append(-np.log(np.maximum(np.linalg.norm(Bu, axis=0), 1e-300)))
+        log_sy.append(np.log(np.maximum(np.linalg.norm(np.hstack([Cy, plant.Dyw]), axis=1), 1e-300)))
+        balanced.append((plant, T, Ti, Bu, Cy))
+    # one input and output scaling for all plants: the geometric mean of the plants' own
+    Su, Sy = np.exp(np.mean(log_su, axis=0)), np.exp(np.mean(log_sy, axis=0))
+    scaled = tuple(
+        LTIPlant(A=Ti @ p.A @ T, Bw=Ti @ p.Bw, Bu=Bu * Su, Cz=p.Cz @ T, Dzw=p.Dzw, Dzu=p.Dzu * Su,
+                 Cy=(Cy.T / Sy).T, Dyw=(p.Dyw.T / Sy).T, name=p.name)
+        for p, T, Ti, Bu, Cy in balanced)
+    return _Scaled(scaled, Su, Sy, structure)
 
 
 # ----------------------------------------------------------------------------------- nonsmooth BFGS
-def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math.inf):
+def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math.inf, stats=None):
     """Minimise ``f(x) -> (value, gradient)`` by BFGS with a weak-Wolfe bracketing line search.
 
     Follows Lewis & Overton (2013): the bracketing search does not need a smooth objective. ``value``
     may be ``inf`` (outside the domain, e.g. an unstable closed loop, or a trial point where the norm
     could not be computed); the search then backtracks. Stops early once ``value < target``, or after
     ``max_evals`` evaluations of ``f`` (a budget in work, not in wall-clock time, so that the result is
-    the same on any machine). Returns the best point seen and its value.
+    the same on any machine). Returns the best point seen and its value; ``stats`` (a
+    dict), if given, receives the reason for stopping and the iteration count.
     """
+    stats = {} if stats is None else stats
     evals = [0]
 
     def fcount(x):
@@ -166,8 +220,12 @@ def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math
     H = np.eye(n) / max(np.linalg.norm(g), 1e-12)
     best_x, best_f = x.copy(), fx
     c1, c2 = 1e-4, 0.9
-    for _ in range(max_iter):
+    failures = 0
+    stats["reason"] = "max_iter"
+    for it in range(max_iter):
+        stats["iterations"] = it
         if best_f < target or evals[0] >= budget:
+            stats["reason"] = "target" if best_f < target else "budget"
             break
         d = -H @ g
         gd = float(g @ d)
@@ -176,6 +234,7 @@ def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math
             d = -H @ g
             gd = float(g @ d)
             if gd >= 0:
+                stats["reason"] = "no descent"
                 break
         lo, hi, t = 0.0, math.inf, 1.0
         accepted = False
@@ -194,11 +253,19 @@ def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math
                 break
             t = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * lo
         if not accepted:
-            if math.isfinite(ft) and ft < fx:  # take the progress even without curvature
+            # at a kink the search finds no point with the curvature condition: take any progress, reset
+            # the metric to a scaled identity and go on; stop after two failures in a row
+            failures += 1
+            if math.isfinite(ft) and ft < fx:
                 x, fx, g = xt, ft, gt
                 if fx < best_f:
                     best_x, best_f = x.copy(), fx
-            break
+            if failures >= 2:
+                stats["reason"] = "line search"
+                break
+            H = np.eye(n) / max(np.linalg.norm(g), 1e-12)
+            continue
+        failures = 0
         s = xt - x
         y = gt - g
         x, fx, g = xt, ft, gt
@@ -210,76 +277,153 @@ def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math
             V = np.eye(n) - rho * np.outer(s, y)
             H = V @ H @ V.T + rho * np.outer(s, s)
         if np.linalg.norm(s) <= tol * max(1.0, np.linalg.norm(x)):
+            stats["reason"] = "small step"
             break
     return best_x, best_f
 
 
-def _hinf_value_and_gradient(sc: _Scaled, max_gain_norm=None):
-    """Closure ``Ks(vec) -> (||T_zw||_inf, d/dKs)`` for the scaled plant (``inf`` beyond the gain bound)."""
-    sp = sc.plant
-    nu, ny = sp.Bu.shape[1], sp.Cy.shape[0]
+def _peak_gradient(sp: LTIPlant, Ks: np.ndarray, w: float) -> np.ndarray | None:
+    """Gradient of ``||T_zw(Ks)||_inf`` with respect to Ks at the peak frequency ``w`` [rad/s]:
+    ``Re(Y v u^H Z)^T`` from the top singular vectors (u, v) of ``T(j w)``; None if it cannot be formed."""
+    Acl = sp.A + sp.Bu @ Ks @ sp.Cy
+    Bcl = sp.Bw + sp.Bu @ Ks @ sp.Dyw
+    Ccl = sp.Cz + sp.Dzu @ Ks @ sp.Cy
+    Dcl = sp.Dzw + sp.Dzu @ Ks @ sp.Dyw
+    n, nw = Acl.shape[0], Bcl.shape[1]
+    try:
+        if math.isfinite(w):
+            RB = np.linalg.solve((1j * w) * np.eye(n) - Acl, np.hstack([Bcl, sp.Bu]))
+        else:  # the peak is the feedthrough (w = inf): the resolvent vanishes
+            RB = np.zeros((n, nw + sp.Bu.shape[1]))
+        T = Ccl @ RB[:, :nw] + Dcl
+        Y = sp.Cy @ RB[:, :nw] + sp.Dyw  # w -> y
+        Z = Ccl @ RB[:, nw:] + sp.Dzu  # u -> z
+        U, _, Vh = np.linalg.svd(T)
+    except np.linalg.LinAlgError:
+        return None
+    u1, v1 = U[:, 0], Vh[0].conj()
+    return np.real(np.outer(Y @ v1, u1.conj() @ Z)).T
 
-    def f(vec):
-        Ks = vec.reshape(nu, ny)
-        if not sc.gain_within(Ks, max_gain_norm):
-            return math.inf, np.zeros_like(vec)
-        try:
-            res = closed_loop_hinf_norm(sp, Ks, method="auto")
-        except SolverError:  # every norm algorithm failed at this trial gain: reject the point
-            return math.inf, np.zeros_like(vec)
-        if not res.stable or not math.isfinite(res.norm):
-            return math.inf, np.zeros_like(vec)
-        w = res.peak_frequency
-        Acl = sp.A + sp.Bu @ Ks @ sp.Cy
-        Bcl = sp.Bw + sp.Bu @ Ks @ sp.Dyw
-        Ccl = sp.Cz + sp.Dzu @ Ks @ sp.Cy
-        Dcl = sp.Dzw + sp.Dzu @ Ks @ sp.Dyw
-        n = Acl.shape[0]
-        nw = Bcl.shape[1]
-        try:
-            if math.isfinite(w):
-                RB = np.linalg.solve((1j * w) * np.eye(n) - Acl, np.hstack([Bcl, sp.Bu]))
-            else:  # the peak is the feedthrough (w = inf): the resolvent vanishes
-                RB = np.zeros((n, nw + sp.Bu.shape[1]))
-            T = Ccl @ RB[:, :nw] + Dcl
-            Y = sp.Cy @ RB[:, :nw] + sp.Dyw  # w -> y
-            Z = Ccl @ RB[:, nw:] + sp.Dzu  # u -> z
-            U, s, Vh = np.linalg.svd(T)
-        except np.linalg.LinAlgError:
-            return math.inf, np.zeros_like(vec)
-        u1, v1 = U[:, 0], Vh[0].conj()
-        grad = np.real(np.outer(Y @ v1, u1.conj() @ Z)).T  # d sigma / dK = Re(Y v u^H Z)^T
-        return float(res.norm), grad.ravel()
 
-    return f
+class _Objective:
+    """``x -> (max_i ||T_zw,i||_inf, gradient over the free entries)`` on the scaled plants, ``inf`` outside
+    the domain (an unstable loop, beyond the gain bound, or where no norm algorithm succeeds). Counts
+    its evaluations."""
+
+    def __init__(self, sc: _Scaled, max_gain_norm=None):
+        self.sc, self.max_gain_norm, self.evaluations = sc, max_gain_norm, 0
+
+    def __call__(self, x):
+        self.evaluations += 1
+        sc = self.sc
+        zero = np.zeros_like(x)
+        Ks = sc.expand(x)
+        if not sc.gain_within(Ks, self.max_gain_norm):
+            return math.inf, zero
+        worst = None
+        for sp in sc.plants:
+            try:
+                res = closed_loop_hinf_norm(sp, Ks, method="auto")
+            except SolverError:  # every norm algorithm failed at this trial gain: reject the point
+                return math.inf, zero
+            if not res.stable or not math.isfinite(res.norm):
+                return math.inf, zero
+            if worst is None or res.norm > worst[0]:
+                worst = (res.norm, sp, res.peak_frequency)
+        grad = _peak_gradient(worst[1], Ks, worst[2])
+        if grad is None:
+            return math.inf, zero
+        return float(worst[0]), grad[sc.structure.mask]
 
 
 def _spectral_abscissa_and_gradient(sc: _Scaled, max_gain_norm=None):
-    sp = sc.plant
-    nu, ny = sp.Bu.shape[1], sp.Cy.shape[0]
+    """``x -> (max_i alpha(A_i + Bu_i K Cy_i), gradient)`` over the free entries (scaled plants)."""
 
-    def f(vec):
-        Ks = vec.reshape(nu, ny)
+    def f(x):
+        zero = np.zeros_like(x)
+        Ks = sc.expand(x)
         if not sc.gain_within(Ks, max_gain_norm):
-            return math.inf, np.zeros_like(vec)
-        Acl = sp.A + sp.Bu @ Ks @ sp.Cy
-        try:
-            ev, vl, vr = sla.eig(Acl, left=True, right=True)
-        except (np.linalg.LinAlgError, ValueError):
-            return math.inf, np.zeros_like(vec)
-        i = int(np.argmax(ev.real))
-        l, r = vl[:, i], vr[:, i]
-        denom = l.conj() @ r
+            return math.inf, zero
+        worst = None
+        for sp in sc.plants:
+            Acl = sp.A + sp.Bu @ Ks @ sp.Cy
+            try:
+                ev, vl, vr = sla.eig(Acl, left=True, right=True)
+            except (np.linalg.LinAlgError, ValueError):
+                return math.inf, zero
+            i = int(np.argmax(ev.real))
+            if worst is None or ev[i].real > worst[0]:
+                worst = (float(ev[i].real), sp, vl[:, i], vr[:, i])
+        a, sp, l, r = worst
         # d lambda = l^H Bu dK Cy r / (l^H r)
-        grad = np.real(np.outer(sp.Cy @ r, l.conj() @ sp.Bu) / denom).T
-        return float(ev[i].real), grad.ravel()
+        grad = np.real(np.outer(sp.Cy @ r, l.conj() @ sp.Bu) / (l.conj() @ r)).T
+        return a, grad[sc.structure.mask]
 
     return f
+
+
+def _min_norm_in_hull(G: np.ndarray) -> np.ndarray:
+    """The shortest vector in the convex hull of the rows of ``G`` (a small QP on the simplex; SLSQP)."""
+    from scipy.optimize import minimize
+
+    m = G.shape[0]
+    Q = G @ G.T
+    res = minimize(lambda lam: float(lam @ Q @ lam), np.full(m, 1.0 / m), jac=lambda lam: 2.0 * Q @ lam,
+                   bounds=[(0.0, 1.0)] * m, constraints=[{"type": "eq", "fun": lambda lam: lam.sum() - 1.0,
+                                                          "jac": lambda lam: np.ones(m)}],
+                   method="SLSQP", options={"maxiter": 200, "ftol": 1e-14})
+    lam = np.clip(res.x, 0.0, None)
+    lam /= max(lam.sum(), 1e-300)
+    d = lam @ G
+    shortest_row = G[int(np.argmin(np.einsum("ij,ij->i", G, G)))]
+    return d if d @ d <= shortest_row @ shortest_row else shortest_row
+
+
+def _gradient_sampling(f, x, fx, rng, radii=(1e-3, 1e-4, 1e-5, 1e-6), max_iter=20, max_evals=2000, tol=1e-8):
+    """Gradient sampling (Burke, Lewis & Overton 2005) from ``x``: at each radius, the gradients at
+    ``x`` and at ``n + 1`` seeded points of the ball around it; the shortest vector ``d`` of their convex
+    hull is a descent direction for the nonsmooth function at that scale (where the peak switches between
+    frequencies or plants and BFGS stalls); Armijo backtracking along ``-d``. The radius shrinks when
+    ``d`` is short or no step is found. Returns the best point and its value."""
+    n = x.size
+    spent = 0
+    for eps_rel in radii:
+        for _ in range(max_iter):
+            if spent >= max_evals:
+                return x, fx
+            eps = eps_rel * max(1.0, float(np.linalg.norm(x)))
+            grads = [f(x)[1]]
+            for _k in range(n + 1):
+                u = rng.normal(size=n)
+                pt = x + eps * rng.uniform() ** (1.0 / n) * u / max(np.linalg.norm(u), 1e-300)
+                v, g = f(pt)
+                if math.isfinite(v):
+                    grads.append(g)
+            spent += n + 2
+            d = _min_norm_in_hull(np.array(grads))
+            dd = float(d @ d)
+            if math.sqrt(dd) <= tol * max(1.0, abs(fx)):
+                break
+            t, moved = 1.0, False
+            for _ls in range(40):
+                xt = x - t * d
+                ft = f(xt)[0]
+                spent += 1
+                if ft < fx - 1e-6 * t * dd:
+                    x, fx, moved = xt, ft, True
+                    break
+                t *= 0.5
+                if t * math.sqrt(dd) < 1e-3 * eps:
+                    break
+            if not moved:
+                break
+    return x, fx
 
 
 def _check_sof_stabilizable(plant: LTIPlant) -> None:
     """Reject plants with unstable modes that u cannot move or y cannot see (PBH tests)."""
     n = plant.A.shape[0]
+    where = f"plant {plant.name!r}: " if plant.name else ""
     for lam in np.linalg.eigvals(plant.A):
         if lam.real < 0:
             continue
@@ -287,94 +431,150 @@ def _check_sof_stabilizable(plant: LTIPlant) -> None:
         obsv = np.vstack([lam * np.eye(n) - plant.A, plant.Cy])
         tol = 1e-9 * max(1.0, np.linalg.norm(plant.A))
         if np.linalg.svd(ctrb, compute_uv=False)[-1] < tol:
-            raise InfeasibleError(f"no static output feedback can stabilise this plant: the mode at {lam:.6g} is not controllable from u")
+            raise InfeasibleError(f"{where}no static output feedback can stabilise this plant: the mode at {lam:.6g} "
+                                  "is not controllable from u")
         if np.linalg.svd(obsv, compute_uv=False)[-1] < tol:
-            raise InfeasibleError(f"no static output feedback can stabilise this plant: the mode at {lam:.6g} is not observable from y")
+            raise InfeasibleError(f"{where}no static output feedback can stabilise this plant: the mode at {lam:.6g} "
+                                  "is not observable from y")
 
 
-def stabilizing_gain(plant: LTIPlant, seed: int = 0, starts: int = 20, margin: float = 1e-2,
-                     max_gain_norm: float | None = None) -> np.ndarray:
-    """A static gain K (nu x ny) that stabilises the closed loop, kept small.
+def _as_plants(plant) -> tuple[LTIPlant, ...]:
+    """One plant or a sequence of plants sharing nu and ny."""
+    plants = (plant,) if isinstance(plant, LTIPlant) else tuple(plant)
+    if not plants:
+        raise InputError("no plant given")
+    for i, p in enumerate(plants):
+        if not isinstance(p, LTIPlant):
+            raise InputError(f"plant {i} is a {type(p).__name__}, not an LTIPlant")
+    nu, ny = plants[0].dims["nu"], plants[0].dims["ny"]
+    for i, p in enumerate(plants[1:], start=1):
+        if (p.dims["nu"], p.dims["ny"]) != (nu, ny):
+            raise DimensionError(f"plant {i} ({p.name or 'unnamed'}) has (nu, ny) = ({p.dims['nu']}, {p.dims['ny']}); "
+                                 f"one gain needs the same as plant 0: ({nu}, {ny})")
+    return plants
 
-    Returns ``0`` if A is Hurwitz. Otherwise minimises the closed-loop spectral abscissa by BFGS from
+
+def _as_structure(structure, nu: int, ny: int) -> GainStructure:
+    if structure is None:
+        return GainStructure.full(nu, ny)
+    if not isinstance(structure, GainStructure):
+        structure = GainStructure.from_spec(structure, (nu, ny))
+    if structure.shape != (nu, ny):
+        raise DimensionError(f"structure has shape {structure.shape}; the gain K is (nu, ny) = ({nu}, {ny})")
+    if structure.n_free == 0:
+        raise InputError("structure: no entry of K is free (every mask entry is 0)")
+    return structure
+
+
+def _max_abscissa(plants, K) -> float:
+    return max(float(np.max(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants)
+
+
+def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-2,
+                     max_gain_norm: float | None = None, structure=None) -> np.ndarray:
+    """A static gain K (nu x ny) that stabilises the closed loop of every plant, kept small.
+
+    Returns the fixed part of the structure (``0`` without one) if it stabilises every plant.
+    Otherwise minimises the largest closed-loop spectral abscissa over the free entries by BFGS from
     the origin, then from ``starts - 1`` seeded random gains, and stops as soon as the abscissa is below
     ``-margin * max(1, |Re lambda(A)|_max)`` in balanced coordinates (a gain that is merely stable, not
     driven to large values, gives well-conditioned LMIs). If that level is never reached, the most
     stable gain found is returned as long as it is stable.
+
+    Parameters
+    ----------
+    plant : LTIPlant or sequence of LTIPlant
+        The plant(s); one gain for all.
+    structure : GainStructure or its file format, optional
+        Free and fixed entries of K.
 
     Raises
     ------
     InfeasibleError
         If no stabilising gain is found (or provably none exists, by the PBH tests).
     """
-    d = plant.dims
-    if np.max(np.linalg.eigvals(plant.A).real) < 0:
-        return np.zeros((d["nu"], d["ny"]))
-    _check_sof_stabilizable(plant)
-    sc = _scale(plant)
+    plants = _as_plants(plant)
+    d = plants[0].dims
+    st = _as_structure(structure, d["nu"], d["ny"])
+    if _max_abscissa(plants, st.fixed) < 0:
+        return st.fixed.copy()
+    for p in plants:
+        _check_sof_stabilizable(p)
+    sc = _scale(plants, st)
     f = _spectral_abscissa_and_gradient(sc, max_gain_norm)
     rng = np.random.default_rng(seed)
-    target = -margin * max(1.0, float(np.max(np.abs(np.linalg.eigvals(sc.plant.A).real))))
+    worst_open = max(float(np.max(np.abs(np.linalg.eigvals(p.A).real))) for p in sc.plants)
+    target = -margin * max(1.0, worst_open)
     best = (math.inf, None)
     for k in range(starts):
-        x0 = np.zeros(d["nu"] * d["ny"]) if k == 0 else rng.normal(scale=float(k), size=d["nu"] * d["ny"])
+        x0 = np.zeros(st.n_free) if k == 0 else rng.normal(scale=float(k), size=st.n_free)
         x, fx = _bfgs_weak_wolfe(f, x0, max_iter=200, target=target)
         if fx < best[0]:
             best = (fx, x)
         if fx < target:
             break
     if best[0] < 0:
-        return sc.from_scaled(best[1].reshape(d["nu"], d["ny"]))
+        return sc.from_scaled(sc.expand(best[1]))
     raise InfeasibleError(
         f"no stabilising static output feedback found from {starts} starts (best closed-loop spectral abscissa "
         f"{best[0]:.4g} 1/s in balanced coordinates); the plant may not be stabilisable by static output feedback"
+        + ("" if st.is_full else " with this structure") + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)")
     )
 
 
 # ----------------------------------------------------------------------------------- LMI coordinate descent
 class _LMISteps:
-    """The two LMI problems of the coordinate descent, compiled once (cvxpy parameters, DPP)."""
+    """The LMI problems of the coordinate descent, compiled once (cvxpy parameters, DPP): one Lyapunov
+    matrix per plant, one gain and one bound for all; the structure's fixed entries are equalities."""
 
     def __init__(self, sc: _Scaled, eps: float, solver: str | None, max_gain_norm: float | None = None):
         import cvxpy as cp
 
-        sp = sc.plant
         self.cp = cp
-        n, nw, nu, nz, ny = (sp.dims[k] for k in ("nx", "nw", "nu", "nz", "ny"))
-        self.nu, self.ny, self.n = nu, ny, n
-        A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw = (sp.matrices()[k] for k in ("A", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw"))
-        I_w, I_z = np.eye(nw), np.eye(nz)
-        size = n + nw + nz
+        nu, ny = sc.structure.shape
+        self.nu, self.ny = nu, ny
 
-        def brl(P, K, g):
+        def brl(sp, P, K, g):
+            A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw = (sp.matrices()[k] for k in ("A", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw"))
             Acl = A + Bu @ K @ Cy
             Bcl = Bw + Bu @ K @ Dyw
             Ccl = Cz + Dzu @ K @ Cy
             Dcl = Dzw + Dzu @ K @ Dyw
+            nw, nz = Bw.shape[1], Cz.shape[0]
             M = cp.bmat([[Acl.T @ P + P @ Acl, P @ Bcl, Ccl.T],
-                         [Bcl.T @ P, -g * I_w, Dcl.T],
-                         [Ccl, Dcl, -g * I_z]])
+                         [Bcl.T @ P, -g * np.eye(nw), Dcl.T],
+                         [Ccl, Dcl, -g * np.eye(nz)]])
             return 0.5 * (M + M.T)
 
-        # P-step: K fixed
+        def size(sp):
+            return sp.A.shape[0] + sp.Bw.shape[1] + sp.Cz.shape[0]
+
         self.Kpar = cp.Parameter((nu, ny))
-        self.P = cp.Variable((n, n), symmetric=True)
-        self.gP = cp.Variable()
-        self.prob_P = cp.Problem(cp.Minimize(self.gP), [brl(self.P, self.Kpar, self.gP) << -eps * np.eye(size),
-                                                        self.P >> eps * np.eye(n)])
-        # centring step: K and a relaxed level gbar fixed, the most interior P (so that the K-step can move;
-        # with the tightest P of the P-step, the K-step is stuck at the current K)
         self.gbar = cp.Parameter(nonneg=True)
-        self.Pc = cp.Variable((n, n), symmetric=True)
-        self.t = cp.Variable()
-        self.prob_C = cp.Problem(cp.Maximize(self.t), [brl(self.Pc, self.Kpar, self.gbar) << -self.t * np.eye(size),
-                                                       self.Pc >> eps * np.eye(n), self.t <= 1.0])
-        # K-step: P fixed
-        self.Ppar = cp.Parameter((n, n), symmetric=True)
+        self.prob_P, self.prob_C, self.P, self.gP, self.Pc = [], [], [], [], []
+        for sp in sc.plants:
+            n = sp.A.shape[0]
+            # P-step (per plant): K fixed
+            P, gP = cp.Variable((n, n), symmetric=True), cp.Variable()
+            self.P.append(P)
+            self.gP.append(gP)
+            self.prob_P.append(cp.Problem(cp.Minimize(gP), [brl(sp, P, self.Kpar, gP) << -eps * np.eye(size(sp)),
+                                                            P >> eps * np.eye(n)]))
+            # centring step (per plant): K and a relaxed level gbar fixed, the most interior P (so that the
+            # K-step can move; with the tightest P of the P-step, the K-step is stuck at the current K)
+            Pc, t = cp.Variable((n, n), symmetric=True), cp.Variable()
+            self.Pc.append(Pc)
+            self.prob_C.append(cp.Problem(cp.Maximize(t), [brl(sp, Pc, self.Kpar, self.gbar) << -t * np.eye(size(sp)),
+                                                           Pc >> eps * np.eye(n), t <= 1.0]))
+        # K-step (all plants): every P fixed
+        self.Ppar = [cp.Parameter(P.shape, symmetric=True) for P in self.P]
         self.K = cp.Variable((nu, ny))
         self.gK = cp.Variable()
-        k_cons = [brl(self.Ppar, self.K, self.gK) << -eps * np.eye(size),
-                  cp.norm(self.K, "fro") <= 1e10 * max(1.0, sc.a_norm)]  # the bound of _Scaled.gain_within
+        k_cons = [brl(sp, Pp, self.K, self.gK) << -eps * np.eye(size(sp)) for sp, Pp in zip(sc.plants, self.Ppar)]
+        k_cons.append(cp.norm(self.K, "fro") <= 1e10 * max(1.0, sc.a_norm))  # the bound of _Scaled.gain_within
+        if not sc.structure.is_full:
+            fixed = ~sc.structure.mask
+            k_cons.append(cp.multiply(fixed.astype(float), self.K) == np.where(fixed, sc.fixed_s, 0.0))
         if max_gain_norm is not None:
             k_cons.append(cp.norm(np.diag(sc.Su) @ self.K @ np.diag(1 / sc.Sy), "fro") <= max_gain_norm)
         self.prob_K = cp.Problem(cp.Minimize(self.gK), k_cons)
@@ -384,6 +584,11 @@ class _LMISteps:
         if not self.solvers:
             raise SolverError(f"no SDP solver available (wanted {', '.join(order)}; installed: {', '.join(installed)})")
         self.used = self.solvers[0]
+
+    def keep_working_solver(self) -> None:
+        """After the first LMI: use only the solver that solved it (a fallback such as SCS is slow and
+        inaccurate on the later, harder steps, and the descent is then better stopped than prolonged)."""
+        self.solvers = [self.used]
 
     def _solve(self, prob, positive=True):
         import warnings
@@ -410,198 +615,48 @@ class _LMISteps:
         return False
 
     def p_step(self, K):
+        """Largest per-plant bound for the gain ``K`` and the Lyapunov matrices, or None."""
         self.Kpar.value = K
-        if not self._solve(self.prob_P):
-            return None
-        return float(self.gP.value), 0.5 * (self.P.value + self.P.value.T)
+        gammas, Ps = [], []
+        for prob, P, g in zip(self.prob_P, self.P, self.gP):
+            if not self._solve(prob):
+                return None
+            gammas.append(float(g.value))
+            Ps.append(0.5 * (P.value + P.value.T))
+        return max(gammas), Ps
 
     def centre(self, K, gbar):
         self.Kpar.value = K
         self.gbar.value = gbar
-        if not self._solve(self.prob_C, positive=False):
-            return None
-        return 0.5 * (self.Pc.value + self.Pc.value.T)
+        Ps = []
+        for prob, Pc in zip(self.prob_C, self.Pc):
+            if not self._solve(prob, positive=False):
+                return None
+            Ps.append(0.5 * (Pc.value + Pc.value.T))
+        return Ps
 
-    def k_step(self, P):
-        self.Ppar.value = P
+    def k_step(self, Ps):
+        for par, P in zip(self.Ppar, Ps):
+            par.value = P
         if not self._solve(self.prob_K):
             return None
         return float(self.gK.value), np.array(self.K.value)
 
 
-def _refine(sc: _Scaled, K_start: np.ndarray, restarts: int, samples: int, seed: int, max_evals: int,
-            max_gain_norm=None):
-    """Multi-start nonsmooth BFGS on the exact norm, in balanced coordinates; returns candidates."""
-    sp = sc.plant
-    nu, ny = sp.Bu.shape[1], sp.Cy.shape[0]
-    f = _hinf_value_and_gradient(sc, max_gain_norm)
-    base = sc.to_scaled(K_start).ravel()
-    starts = [base]
-    if restarts > 0 and samples > 0:
-        rng = np.random.default_rng(seed)
-        scale = max(1.0, float(np.max(np.abs(base))))
-        pool = []
-        for _ in range(samples):
-            mag = scale * 10.0 ** rng.uniform(-3.0, 3.0, size=base.size)
-            x = mag * rng.choice([-1.0, 1.0], size=base.size)
-            if not sc.gain_within(x.reshape(nu, ny), max_gain_norm):
-                continue
-            try:
-                res = closed_loop_hinf_norm(sp, x.reshape(nu, ny), method="auto")
-            except SolverError:
-                continue
-            if res.stable and math.isfinite(res.norm):
-                pool.append((res.norm, x))
-        pool.sort(key=lambda c: c[0])
-        starts += [x for _, x in pool[:restarts]]
-    out = []
-    for x0 in starts:
-        x, fx = _bfgs_weak_wolfe(f, x0, max_iter=400, max_evals=max_evals)
-        if math.isfinite(fx):
-            out.append((fx, sc.from_scaled(x.reshape(nu, ny)), True))
-    return out
-
-
-def _norm_or_inf(plant: LTIPlant, K, method: str = "auto") -> ClosedLoopNorm:
-    """The closed-loop norm, or an unusable (infinite) one if every norm algorithm fails."""
-    try:
-        return closed_loop_hinf_norm(plant, K, method=method)
-    except SolverError:
-        return ClosedLoopNorm(math.inf, False, math.nan, math.nan)
-
-
-def _check_gain_unbounded(plant, sc: _Scaled, K, gamma, max_gain_norm, notes) -> None:
-    """Warn when the infimum lies at ||K|| -> inf: the norm still falls along the ray t K (t > 1), or K
-    sits on the gain bound."""
-    import warnings
-
-    from ..exceptions import GainBoundWarning
-
-    knorm = float(np.linalg.norm(K))
-    on_bound = not sc.gain_within(sc.to_scaled(1.01 * K), max_gain_norm)
-    further = _norm_or_inf(plant, 10.0 * K)
-    falling = further.stable and further.norm < gamma * (1 - 1e-4)
-    if not (on_bound or falling):
-        return
-    pole = float(np.min(np.linalg.eigvals(closed_loop_matrices(plant, K)[0]).real))
-    parts = []
-    if on_bound:
-        parts.append(f"the design stopped on {'max_gain_norm' if max_gain_norm is not None else 'the built-in gain safeguard'} "
-                     f"(||K|| = {knorm:.6g})")
-    if falling:
-        parts.append(f"the H-infinity norm still falls as the gain grows (gamma(10 K) = {further.norm:.6g} < {gamma:.6g})")
-    msg = "; ".join(parts) + (f": the infimum is approached only as ||K|| -> inf (fastest closed-loop pole {pole:.3g} 1/s)")
-    if max_gain_norm is None:
-        msg += "; bound the gain with max_gain_norm (--max-gain-norm)"
-    notes.append(msg)
-    warnings.warn(msg, GainBoundWarning, stacklevel=3)
-
-
-def synthesize_sof_hinf(
-    plant: LTIPlant,
-    K0=None,
-    *,
-    max_iter: int = 100,
-    tol: float = 1e-4,
-    patience: int = 3,
-    refine: bool = True,
-    restarts: int = 6,
-    samples: int = 400,
-    max_evals: int = 5000,
-    seed: int = 0,
-    solver: str | None = None,
-    max_gain_norm: float | None = None,
-    eps: float = 1e-7,
-    relax: float = 0.2,
-    progress=None,
-) -> HinfDesign:
-    """Static output feedback ``u = K y`` that minimises the closed-loop H-infinity norm ``w -> z``.
-
-    Parameters
-    ----------
-    plant : LTIPlant
-        The generalised plant.
-    K0 : array_like, optional
-        Stabilising initial gain (nu x ny). Default: see the module docstring.
-    max_iter : int
-        Maximum coordinate-descent iterations (each = one P-step and one K-step).
-    tol, patience : float, int
-        Stop when the LMI bound improves by less than ``tol`` (relative) ``patience`` times in a row.
-    refine : bool
-        Run the nonsmooth BFGS refinement on the exact norm after the LMIs.
-    restarts : int
-        Extra refinement starts: the best of ``samples`` seeded random gains (log-uniform magnitudes over
-        six decades around the current gain, random signs), so that other basins of this nonconvex
-        problem are explored too.
-    samples : int
-        Random gains evaluated (exact norm) to choose the extra starts.
-    max_evals : int
-        Budget of norm evaluations of each refinement start (deterministic: the same on every machine).
-    seed : int
-        Seed of every random start.
-    solver : str, optional
-        cvxpy solver name; default Clarabel, then SCS.
-    max_gain_norm : float, optional
-        Bound on the Frobenius norm of K, in the plant's units. On some plants the norm keeps falling
-        as the gain grows (COMPleib HE1; a plant with A = Bu = Cy = 1), so the infimum is approached only
-        as ``||K|| -> inf``; the design then stops at this bound, and a :class:`GainBoundWarning` says
-        so. Without it, a safeguard of 1e10 max(1, ||A||) in balanced units applies.
-    eps : float
-        Strictness margin of the LMIs (in balanced coordinates).
-    relax : float
-        Initial relative relaxation of the centring step: the Lyapunov matrix for the K-step is the most
-        interior one at level ``(1 + relax) gamma``; it is reduced fourfold whenever the K-step fails
-        to improve the bound.
-    progress : callable, optional
-        Called as ``progress(iteration, lmi_gamma)`` after each iteration.
-
-    Returns
-    -------
-    HinfDesign
-
-    Raises
-    ------
-    InfeasibleError
-        If no stabilising gain exists or none is found, or the given K0 does not stabilise.
-    SolverError
-        If the SDP solver fails on the first LMI.
-    DimensionError
-        If K0 has the wrong shape.
-    InputError
-        If ``max_gain_norm`` is not a positive number, or K0 exceeds it.
-
-    Warns
-    -----
-    GainBoundWarning
-        When the norm still falls as the gain grows beyond the returned K (the infimum lies at
-        ``||K|| -> inf``), or the returned K sits on the gain bound.
-    """
-    t0 = time.perf_counter()
-    notes: list[str] = []
-    if max_gain_norm is not None and not (isinstance(max_gain_norm, (int, float)) and math.isfinite(max_gain_norm)
-                                          and max_gain_norm > 0):
-        raise InputError(f"max_gain_norm = {max_gain_norm!r} must be a positive number (plant units)")
-    sc = _scale(plant)
-    if K0 is None:
-        K_init = stabilizing_gain(plant, seed=seed, max_gain_norm=max_gain_norm)
-    else:
-        K_init = _check_gain(plant, K0)
-        if max_gain_norm is not None and np.linalg.norm(K_init) > max_gain_norm:
-            raise InputError(f"the initial gain has ||K|| = {np.linalg.norm(K_init):.6g} > max_gain_norm = {max_gain_norm:g}")
-    init = closed_loop_hinf_norm(plant, K_init)
-    if not init.stable:
-        raise InfeasibleError(f"the initial gain does not stabilise the plant (spectral abscissa {init.spectral_abscissa:.4g} 1/s)")
-    steps = _LMISteps(sc, eps, solver, max_gain_norm)
-    Ks = sc.to_scaled(K_init)
-    first = steps.p_step(Ks)
+def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, relax, progress, notes):
+    """The coordinate descent from ``Ks0`` (scaled); returns (scaled gain, log of bounds, iterations)."""
+    first = steps.p_step(Ks0)
     if first is None:
         raise SolverError(f"the SDP solver failed on the first LMI ({getattr(steps, 'last_error', 'unknown')})")
+    steps.keep_working_solver()
     g_best, _ = first
-    K_best_s = Ks
-    log = [g_best]
-    stall = 0
-    it = 0
-    rho = relax
+    exact0 = _max_norm(sc.plants, Ks0)
+    if g_best < exact0 * (1 - 1e-3):
+        # the bounded real lemma gives gamma >= the exact norm; less means the SDP was solved inaccurately
+        notes.append(f"LMI stage skipped: the SDP bound {g_best:.6g} of the initial gain is below its exact norm "
+                     f"{exact0:.6g} (inaccurate SDP solution; {steps.used})")
+        return Ks0, [], 0
+    K_best_s, log, stall, it, rho = Ks0, [g_best], 0, 0, relax
     for it in range(1, max_iter + 1):
         # K-step with an interior P at the relaxed level (1 + rho) gamma, then the P-step's bound for the
         # new K; accept when that bound improves, otherwise tighten the relaxation. With rho = 0 this is
@@ -620,6 +675,12 @@ def synthesize_sof_hinf(
             it -= 1
             break
         g_new, K_new = accepted
+        exact = _max_norm(sc.plants, K_new)
+        if g_new < exact * (1 - 1e-3):
+            notes.append(f"coordinate descent stopped at iteration {it}: the SDP bound {g_new:.6g} is below the exact "
+                         f"norm {exact:.6g} of its gain (inaccurate SDP solution)")
+            it -= 1
+            break
         improvement = (g_best - g_new) / g_best
         g_best, K_best_s = g_new, K_new
         rho = min(relax, 2.0 * rho)
@@ -629,29 +690,357 @@ def synthesize_sof_hinf(
         stall = stall + 1 if improvement < tol else 0
         if stall >= patience:
             break
-    K_lmi = sc.from_scaled(K_best_s)
-    lmi_exact = _norm_or_inf(plant, K_lmi)
-    candidates = [(lmi_exact.norm, K_lmi, False), (init.norm, K_init, False)]
+    return K_best_s, log, it
+
+
+def _max_norm(plants, K, method: str = "auto") -> float:
+    """Largest exact closed-loop norm over the plants (inf if any loop is unstable or fails)."""
+    worst = 0.0
+    for p in plants:
+        res = _norm_or_inf(p, K, method)
+        if not (res.stable and math.isfinite(res.norm)):
+            return math.inf
+        worst = max(worst, res.norm)
+    return worst
+
+
+# ----------------------------------------------------------------------------------- nonsmooth stage
+def _random_starts(sc: _Scaled, base_x, restarts: int, samples: int, rng, max_gain_norm, f_abs) -> list[np.ndarray]:
+    """``restarts`` extra starts: the best of ``samples`` seeded random gains that stabilise every plant
+    (log-uniform magnitudes over six decades around ``base_x``, random signs); where too few of them
+    stabilise (an unstable plant), random gains stabilised by the spectral-abscissa BFGS, as HIFOO does."""
+    if restarts <= 0:
+        return []
+    n = base_x.size
+    scale = max(1.0, float(np.max(np.abs(base_x), initial=0.0)))
+    pool = []
+    for k in range(samples):
+        if k % 2:  # broad: log-uniform magnitudes, random signs
+            x = scale * 10.0 ** rng.uniform(-3.0, 3.0, size=n) * rng.choice([-1.0, 1.0], size=n)
+        else:  # local: the base gain perturbed at a random scale
+            x = base_x + scale * 10.0 ** rng.uniform(-2.0, 0.0) * rng.normal(size=n)
+        Ks = sc.expand(x)
+        if not sc.gain_within(Ks, max_gain_norm) or _max_abscissa(sc.plants, Ks) >= 0:
+            continue
+        value = _max_norm(sc.plants, Ks)
+        if math.isfinite(value):
+            pool.append((value, x))
+    pool.sort(key=lambda c: c[0])
+    starts = [x for _, x in pool[:restarts]]
+    target = -1e-2 * max(1.0, max(float(np.max(np.abs(np.linalg.eigvals(p.A).real))) for p in sc.plants))
+    for k in range(4 * restarts):
+        if len(starts) >= restarts:
+            break
+        x0 = base_x + rng.normal(scale=scale, size=n) * 10.0 ** rng.uniform(-2.0, 1.0)
+        x, fx = _bfgs_weak_wolfe(f_abs, x0, max_iter=200, target=target)
+        if fx < 0:
+            starts.append(x)
+    return starts
+
+
+def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_gain_norm):
+    """BFGS from every start, the best two further, then gradient sampling and BFGS cycles from the best;
+    returns candidates (value, K, refined) in plant units, the number of exact-norm evaluations and of
+    starts."""
+    f = _Objective(sc, max_gain_norm)
+    rng = np.random.default_rng(seed)
+    given = [sc.free(sc.to_scaled(K)) for K in starts_K]
+    starts = []
+    for x in given:  # drop duplicates (K = 0 and the LMI gain may coincide)
+        if not any(np.allclose(x, y, rtol=1e-12, atol=1e-300) for y in starts):
+            starts.append(x)
+    starts += _random_starts(sc, starts[0], restarts, samples, rng, max_gain_norm,
+                             _spectral_abscissa_and_gradient(sc, max_gain_norm))
+    # successive halving (deterministic): every start gets a short BFGS run; the best two continue with
+    # the full budget; the best of those is polished. A fixed early cut by value would kill good starts
+    # that begin high (on COMPleib AC9 the stabilising gain starts at 1e3 and ends at 1.01, while the LMI
+    # gain starts at 20 and ends at 7).
+    short = max(200, max_evals // 10)
+    first = []
+    for x0 in starts:
+        x, fx = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=short)
+        if math.isfinite(fx):
+            first.append((fx, x))
+    first.sort(key=lambda c: c[0])
+    results = list(first)
+    for fx0, x0 in first[:2]:
+        x, fx = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=max_evals)
+        results.append((fx, x))
+    if results:
+        # polish the best point as HANSO does: gradient sampling moves off the kink where BFGS stalled,
+        # then BFGS again; repeated while a cycle gains more than 1e-5 (relative), within 3 budgets
+        fx, x = min(results, key=lambda c: c[0])
+        spent = f.evaluations
+        while f.evaluations - spent < 3 * max_evals:
+            before = fx
+            x, fx = _gradient_sampling(f, x, fx, rng, max_evals=min(max_evals, 30 * (x.size + 2)))
+            x, fx = _bfgs_weak_wolfe(f, x, max_iter=100_000, max_evals=max_evals)
+            if not fx < before * (1 - 1e-5):
+                break
+        results.append((fx, x))  # each step returns the best point it saw: fx never exceeds the start's
+    out = [(fx, sc.from_scaled(sc.expand(x)), True) for fx, x in results]
+    return out, f.evaluations, len(starts)
+
+
+def _norm_or_inf(plant: LTIPlant, K, method: str = "auto") -> ClosedLoopNorm:
+    """The closed-loop norm, or an unusable (infinite) one if every norm algorithm fails."""
+    try:
+        return closed_loop_hinf_norm(plant, K, method=method)
+    except SolverError:
+        return ClosedLoopNorm(math.inf, False, math.nan, math.nan)
+
+
+def _check_gain_unbounded(plants, sc: _Scaled, K, gamma, max_gain_norm, notes) -> None:
+    """Warn when the infimum lies at ||K|| -> inf: the norm still falls along the ray of the free part
+    (``fixed + t (K - fixed)``, t > 1), or K sits on the gain bound."""
+    import warnings
+
+    from ..exceptions import GainBoundWarning
+
+    fixed = sc.structure.fixed
+    knorm = float(np.linalg.norm(K))
+    on_bound = not sc.gain_within(sc.to_scaled(fixed + 1.01 * (K - fixed)), max_gain_norm)
+    further = _max_norm(plants, fixed + 10.0 * (K - fixed))
+    falling = further < gamma * (1 - 1e-4)
+    if not (on_bound or falling):
+        return
+    pole = min(float(np.min(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants)
+    parts = []
+    if on_bound:
+        parts.append(f"the design stopped on {'max_gain_norm' if max_gain_norm is not None else 'the built-in gain safeguard'} "
+                     f"(||K|| = {knorm:.6g})")
+    if falling:
+        parts.append(f"the H-infinity norm still falls as the gain grows (gamma(10 K) = {further:.6g} < {gamma:.6g})")
+    msg = "; ".join(parts) + (f": the infimum is approached only as ||K|| -> inf (fastest closed-loop pole {pole:.3g} 1/s)")
+    if max_gain_norm is None:
+        msg += "; bound the gain with max_gain_norm (--max-gain-norm)"
+    notes.append(msg)
+    warnings.warn(msg, GainBoundWarning, stacklevel=3)
+
+
+def _imaginary_axis_zeros(A, B, C, D) -> bool:
+    """Whether the system matrix ``[[A - s I, B], [C, D]]`` (tall or wide, of full rank at infinity) loses
+    rank somewhere on the imaginary axis: finite invariant zeros from the generalised eigenvalues of the
+    square pencil ``[[A, B], [C, D]] - s [[I, 0], [0, 0]]`` after a compression to a square shape."""
+    n = A.shape[0]
+    M = np.block([[A, B], [C, D]])
+    E = sla.block_diag(np.eye(n), np.zeros((C.shape[0], B.shape[1])))
+    r, c = M.shape
+    if r > c:  # tall: project the rows on a random orthonormal basis of matching size (keeps the zeros)
+        Q = np.linalg.qr(np.random.default_rng(0).normal(size=(r, c)))[0]
+        M, E = Q.T @ M, Q.T @ E
+    elif c > r:
+        Q = np.linalg.qr(np.random.default_rng(0).normal(size=(c, r)))[0]
+        M, E = M @ Q, E @ Q
+    try:
+        z = sla.eigvals(M, E)
+    except (np.linalg.LinAlgError, ValueError):
+        return True
+    z = z[np.isfinite(z)]
+    scale = max(1.0, float(np.linalg.norm(A, 2)))
+    return bool(np.any(np.abs(z.real) <= 1e-9 * np.maximum(scale, np.abs(z))))
+
+
+def full_order_hinf_gamma(plant: LTIPlant) -> tuple[float | None, str]:
+    """The full-order H-infinity optimum of ``plant``: the smallest norm that any controller, static or
+    dynamic of any order, reaches; a lower bound on every static gain's gamma.
+
+    python-control's ``hinfsyn`` (SLICOT SB10AD, Riccati equations with gamma iteration) computes it for
+    *regular* plants: ``Dzu`` of full column rank, ``Dyw`` of full row rank, ``(A, Bu)`` stabilisable,
+    ``(Cy, A)`` detectable, and no invariant zeros of ``(A, Bu, Cz, Dzu)`` or ``(A, Bw, Cy, Dyw)`` on the
+    imaginary axis. These are checked first, because SB10AD does not always refuse a plant that breaks
+    them: on COMPleib HE4 (``Dyw = 0``) it never returns.
+
+    Returns
+    -------
+    (gamma, reason) : (float, "") or (None, why it is not available)
+    """
+    import warnings
+
+    import control as ct
+
+    A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw = (plant.matrices()[k] for k in ("A", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw"))
+    nu, ny = Bu.shape[1], Cy.shape[0]
+    if np.linalg.matrix_rank(Dzu) < nu:
+        return None, "singular problem: Dzu is not of full column rank"
+    if np.linalg.matrix_rank(Dyw) < ny:
+        return None, "singular problem: Dyw is not of full row rank"
+    n = A.shape[0]
+    for lam in np.linalg.eigvals(A):
+        if lam.real >= 0:
+            if np.linalg.svd(np.hstack([lam * np.eye(n) - A, Bu]), compute_uv=False)[-1] < 1e-9 * max(1.0, np.linalg.norm(A)):
+                return None, "(A, Bu) is not stabilisable"
+            if np.linalg.svd(np.vstack([lam * np.eye(n) - A, Cy]), compute_uv=False)[-1] < 1e-9 * max(1.0, np.linalg.norm(A)):
+                return None, "(Cy, A) is not detectable"
+    if _imaginary_axis_zeros(A, Bu, Cz, Dzu) or _imaginary_axis_zeros(A, Bw, Cy, Dyw):
+        return None, "an invariant zero lies on the imaginary axis"
+    try:
+        P = ct.ss(A, np.hstack([Bw, Bu]), np.vstack([Cz, Cy]), np.block([[Dzw, Dzu], [Dyw, np.zeros((ny, nu))]]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _, _, gam, _ = ct.hinfsyn(P, ny, nu)
+    except Exception as exc:  # noqa: BLE001 - slycot raises several classes; the bound is then "not available"
+        return None, f"hinfsyn failed: {exc}".splitlines()[0]
+    gam = float(gam)
+    return (gam, "") if math.isfinite(gam) and gam > 0 else (None, f"hinfsyn returned gamma = {gam!r}")
+
+
+def synthesize_sof_hinf(
+    plant,
+    K0=None,
+    *,
+    structure=None,
+    max_iter: int = 20,
+    tol: float = 1e-4,
+    patience: int = 3,
+    refine: bool = True,
+    restarts: int = 6,
+    samples: int = 400,
+    max_evals: int = 3000,
+    seed: int = 0,
+    solver: str | None = None,
+    max_gain_norm: float | None = None,
+    eps: float = 1e-7,
+    relax: float = 0.2,
+    lower_bound: bool = True,
+    progress=None,
+) -> HinfDesign:
+    """Static output feedback ``u = K y`` that minimises the closed-loop H-infinity norm ``w -> z``.
+
+    Parameters
+    ----------
+    plant : LTIPlant or sequence of LTIPlant
+        The generalised plant, or several plants with the same ``nu`` and ``ny`` (loads, tire
+        stiffnesses, the field-dependent stiffness of the rubber): one gain that stabilises all of them
+        and minimises the largest of their norms.
+    K0 : array_like, optional
+        Stabilising initial gain (nu x ny); it must respect ``structure``. Default: see the module
+        docstring.
+    structure : GainStructure or its file format, optional
+        Free entries of K and values of the fixed ones (:mod:`msrubber.control.structure`); a
+        decentralised controller is one. Default: every entry free.
+    max_iter : int
+        Maximum coordinate-descent (LMI) iterations (each = centring, K-step and P-step). 0 solves only
+        the first LMI. The default, 20, is where the paper's quarter car has converged; the LMI gain is
+        one start of the nonsmooth stage, which decides the result (more iterations cost SDPs, about
+        0.1 s each at 4 states and 1 s at 10).
+    tol, patience : float, int
+        Stop when the LMI bound improves by less than ``tol`` (relative) ``patience`` times in a row.
+    refine : bool
+        Run the nonsmooth optimisation of the exact norm after the LMIs.
+    restarts : int
+        Extra starts of the nonsmooth stage beyond the initial and LMI gains: the best of ``samples``
+        seeded random gains that stabilise every plant (log-uniform magnitudes over six decades around
+        the initial gain, random signs), or random gains stabilised first where too few of them do.
+    samples : int
+        Random gains evaluated to choose the extra starts.
+    max_evals : int
+        Budget of norm evaluations of each start (deterministic: the same on every machine).
+    seed : int
+        Seed of every random start and sample.
+    solver : str, optional
+        cvxpy solver name; default Clarabel, then SCS for the first LMI.
+    max_gain_norm : float, optional
+        Bound on the Frobenius norm of K, in the plant's units. On some plants the norm keeps falling
+        as the gain grows (COMPleib HE1; a plant with A = Bu = Cy = 1), so the infimum is approached only
+        as ``||K|| -> inf``; the design then stops at this bound, and a :class:`GainBoundWarning` says
+        so. Without it, a safeguard of 1e10 max(1, ||A||) in balanced units applies.
+    eps : float
+        Strictness margin of the LMIs (in balanced coordinates).
+    relax : float
+        Initial relative relaxation of the centring step: the Lyapunov matrix for the K-step is the most
+        interior one at level ``(1 + relax) gamma``; it is reduced fourfold whenever the K-step fails
+        to improve the bound.
+    lower_bound : bool
+        Compute ``full_order_gamma`` (one ``hinfsyn`` per plant).
+    progress : callable, optional
+        Called as ``progress(iteration, lmi_gamma)`` after each LMI iteration.
+
+    Returns
+    -------
+    HinfDesign
+
+    Raises
+    ------
+    InfeasibleError
+        If no stabilising gain exists or none is found, or the given K0 does not stabilise.
+    SolverError
+        If the SDP solver fails on the first LMI.
+    DimensionError
+        If K0 or the structure has the wrong shape, or the plants differ in ``nu`` or ``ny``.
+    InputError
+        If ``max_gain_norm`` is not a positive number, K0 exceeds it or breaks the structure, or the
+        structure leaves no entry free.
+
+    Warns
+    -----
+    GainBoundWarning
+        When the norm still falls as the gain grows beyond the returned K (the infimum lies at
+        ``||K|| -> inf``), or the returned K sits on the gain bound.
+    """
+    t0 = time.perf_counter()
+    notes: list[str] = []
+    if max_gain_norm is not None and not (isinstance(max_gain_norm, (int, float)) and math.isfinite(max_gain_norm)
+                                          and max_gain_norm > 0):
+        raise InputError(f"max_gain_norm = {max_gain_norm!r} must be a positive number (plant units)")
+    plants = _as_plants(plant)
+    d = plants[0].dims
+    st = _as_structure(structure, d["nu"], d["ny"])
+    sc = _scale(plants, st)
+    if K0 is None:
+        K_init = stabilizing_gain(plants, seed=seed, max_gain_norm=max_gain_norm, structure=st)
+    else:
+        K_init = _check_gain(plants[0], K0)
+        gap = st.violation(K_init)
+        if gap > 1e-12 * max(1.0, float(np.max(np.abs(st.fixed)))):
+            i, j = (int(v) for v in np.argwhere((np.abs(K_init - st.fixed) == gap) & ~st.mask)[0])
+            raise InputError(f"the initial gain breaks the structure: K0[{i}][{j}] = {K_init[i, j]!r}, fixed at "
+                             f"{st.fixed[i, j]!r}")
+        if max_gain_norm is not None and np.linalg.norm(K_init) > max_gain_norm:
+            raise InputError(f"the initial gain has ||K|| = {np.linalg.norm(K_init):.6g} > max_gain_norm = {max_gain_norm:g}")
+        alpha = _max_abscissa(plants, K_init)
+        if not alpha < 0:
+            raise InfeasibleError(f"the initial gain does not stabilise the plant (spectral abscissa {alpha:.4g} 1/s)")
+    init_gamma = _max_norm(plants, K_init)
+    if not math.isfinite(init_gamma):
+        raise InfeasibleError("the initial gain does not stabilise the plant, or its norm cannot be computed")
+    steps = _LMISteps(sc, eps, solver, max_gain_norm)
+    K_lmi_s, log, it = _lmi_descent(sc, steps, sc.to_scaled(K_init), max_iter, tol, patience, relax, progress, notes)
+    K_lmi = sc.from_scaled(K_lmi_s)
+    lmi_exact = _max_norm(plants, K_lmi)
+    candidates = [(lmi_exact, K_lmi, False), (init_gamma, K_init, False)]
+    evaluations = n_starts = 0
     if refine:
-        candidates += _refine(sc, min(candidates, key=lambda c: c[0])[1], restarts, samples, seed, max_evals,
-                              max_gain_norm)
+        found, evaluations, n_starts = _nonsmooth(sc, [K_lmi, K_init] if lmi_exact <= init_gamma else [K_init, K_lmi],
+                                                  restarts, samples, seed, max_evals, max_gain_norm)
+        candidates += found
     # certify every candidate independently (python-control) and keep the best stable one
-    best: tuple[ClosedLoopNorm, np.ndarray, bool] | None = None
+    best = None
     for _, K, refined in candidates:
-        cert = _norm_or_inf(plant, K, method="control")
-        if cert.stable and math.isfinite(cert.norm) and (best is None or cert.norm < best[0].norm):
-            best = (cert, K, refined)
+        K = st.fixed + np.where(st.mask, K, 0.0)  # exactly the fixed values (scaling round-off)
+        certs = [_norm_or_inf(p, K, method="control") for p in plants]
+        if not all(c.stable and math.isfinite(c.norm) for c in certs):
+            continue
+        worst = max(certs, key=lambda c: c.norm)
+        if best is None or worst.norm < best[0].norm:
+            best = (worst, K, refined, certs)
     if best is None:
         raise SolverError("the H-infinity norm could not be computed for any candidate gain")
-    cert, K, refined = best
-    _check_gain_unbounded(plant, sc, K, cert.norm, max_gain_norm, notes)
-    lmi_gamma = float(log[-1])
-    if lmi_gamma < lmi_exact.norm * (1 - 1e-6):
-        notes.append(f"LMI bound {lmi_gamma:.6g} is below the exact norm {lmi_exact.norm:.6g} of its gain "
-                     "(solver tolerance); only exact norms are reported as gamma")
+    cert, K, refined, certs = best
+    _check_gain_unbounded(plants, sc, K, cert.norm, max_gain_norm, notes)
+    lmi_gamma = float(log[-1]) if log else math.nan
+    full = None
+    if lower_bound:
+        per_plant = [full_order_hinf_gamma(p) for p in plants]
+        for p, (g, why) in zip(plants, per_plant):
+            if g is None:
+                notes.append(f"no full-order lower bound{' for ' + p.name if p.name else ''}: {why}")
+        full = None if any(g is None for g, _ in per_plant) else max(g for g, _ in per_plant)
     return HinfDesign(
-        K=K, gamma=cert.norm, stable=cert.stable, lmi_gamma=lmi_gamma, lmi_K=K_lmi, lmi_exact_gamma=lmi_exact.norm,
-        iterations=it, gamma_log=[float(v) for v in log], initial_K=K_init, initial_gamma=init.norm, refined=refined,
-        peak_frequency=cert.peak_frequency, spectral_abscissa=cert.spectral_abscissa,
+        K=K, gamma=cert.norm, stable=cert.stable, lmi_gamma=lmi_gamma, lmi_K=K_lmi, lmi_exact_gamma=lmi_exact,
+        iterations=it, gamma_log=[float(v) for v in log], initial_K=K_init, initial_gamma=init_gamma, refined=refined,
+        peak_frequency=cert.peak_frequency, spectral_abscissa=max(c.spectral_abscissa for c in certs),
         compute_time_s=time.perf_counter() - t0, solver=steps.used, notes=notes,
+        gammas=tuple(float(c.norm) for c in certs), full_order_gamma=full, structure=st,
+        evaluations=evaluations, starts=n_starts,
     )
