@@ -157,3 +157,27 @@ def test_reproduce_writes_the_report(tmp_path):
     order_holds = all(acc[a] < acc[b] for a, b in zip(list(acc), list(acc)[1:]))
     line = next(ln for ln in report.splitlines() if ln.startswith("| Bump: body acceleration active < hinf"))
     assert line.split("|")[3].strip().startswith("yes" if order_holds else "**no**")
+
+
+def test_half_car_decentralised_gain(tmp_path):
+    """--gain decentralised: each device uses only its own corner's (tire deflection, body velocity); the
+    structured design is no better than the centralised one (it is a restriction of it)."""
+    import warnings
+
+    from msrubber.control import GainStructure, LTIPlant, synthesize_sof_hinf
+    from msrubber.vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, vehicle_hinf_plant
+
+    r = run("simulate", "--vehicle", "half", "--strategy", "hinf", "--gain", "decentralised", "--road", "bump",
+            "--duration", "0.5", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out["corners"]) == {"front", "rear"}
+    model = load_vehicle("half")
+    plant = LTIPlant(**vehicle_hinf_plant(model))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the gain bound is reached (docs V2)
+        dec = synthesize_sof_hinf(plant, structure=GainStructure.block_diagonal([(1, 2), (1, 2)]),
+                                  max_gain_norm=VEHICLE_MAX_GAIN_NORM)
+        cen = synthesize_sof_hinf(plant, max_gain_norm=VEHICLE_MAX_GAIN_NORM)
+    assert np.all(dec.K[0, 2:] == 0) and np.all(dec.K[1, :2] == 0)
+    assert dec.gamma >= cen.gamma * (1 - 1e-6)

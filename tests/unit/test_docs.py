@@ -29,10 +29,16 @@ def test_the_vehicle_file_example_of_the_data_format_loads():
     doc = Path(__file__).parents[2] / "docs" / "data-format.md"
     if not doc.exists():
         pytest.skip("not running from a checkout")
+    from msrubber.control import GainStructure
     from msrubber.vehicle.model import vehicle_from_dict
 
-    blocks = re.findall(r"```json\n(.*?)```", doc.read_text(encoding="utf-8"), re.S)
-    assert blocks
-    for b in blocks:
-        car = vehicle_from_dict(json.loads(b))
+    blocks = [json.loads(b) for b in re.findall(r"```json\n(.*?)```", doc.read_text(encoding="utf-8"), re.S)]
+    vehicles = [b for b in blocks if "type" in b]
+    structures = [b for b in blocks if "mask" in b]
+    assert vehicles and structures and len(vehicles) + len(structures) == len(blocks)
+    for b in vehicles:
+        car = vehicle_from_dict(b)
         assert car.n_dof == {"quarter": 2, "half": 4, "full": 7}[car.type]
+    for b in structures:
+        st = GainStructure.from_spec(b)
+        assert st.n_free == 3 and st.expand([1.0, 2.0, 3.0])[1, 3] == 1500.0

@@ -1,0 +1,95 @@
+"""Static-output-feedback H-infinity on COMPleib plants: value and time, against the paper's method alone.
+
+Run: ``python benchmarks/bench_hinf.py [NAME ...] [--max-states N] [--seeds 0,1,2]``. Default: a
+representative set (small, lightly damped, singular, and the 40-state DLR2). For every plant and seed
+it runs the full design (LMI coordinate descent + nonsmooth stage) and, as the baseline in the same run,
+the paper's method alone (the LMI coordinate descent, 100 iterations, no refinement), and prints gamma,
+the time on one core, the number of exact-norm evaluations, the ratio of the two gammas, the full-order
+lower bound where the plant is regular, and the published value where one is known:
+
+* HE1 0.1539, AC2 0.1115, AC17 6.6124: Apkarian & Noll (2006), IEEE TAC 51(1):71-86, static controllers;
+* HE4 22.84 (HIFOO) and 22.8 (hinfstruct), and AC4 0.93547 (a global search over its two gains), as
+  quoted in the issue that set the targets.
+
+Targets (the H-infinity issue): within 0.5 % of the published value, at most 10 s for plants with at
+most 10 states and 60 s at 40 states. The timings are medians over the seeds; the machine is noisy,
+so read the ratios and the evaluation counts first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+import warnings
+from pathlib import Path
+
+DATA = Path(__file__).parent / "data" / "compleib.json"
+PUBLISHED = {"HE1": 0.1539, "AC2": 0.1115, "AC17": 6.6124, "HE4": 22.84, "AC4": 0.93547}
+DEFAULT = ["AC4", "AC9", "AC15", "HE1", "HE4", "REA1", "HF2D11", "AC8", "DLR2"]
+
+
+def main() -> None:
+    import os
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the targets say
+    from msrubber.control import LTIPlant, synthesize_sof_hinf
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("names", nargs="*", help="COMPleib names (default: a representative set)")
+    ap.add_argument("--all", action="store_true", help="every plant in the data file (at most --max-states)")
+    ap.add_argument("--max-states", type=int, default=50)
+    ap.add_argument("--seeds", default="0")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the LMI-only baseline")
+    ap.add_argument("--jsonl", default=None, help="also append one JSON line per plant to this file")
+    args = ap.parse_args()
+    plants = json.loads(DATA.read_text())["plants"]
+    names = sorted(plants) if args.all else (args.names or DEFAULT)
+    seeds = [int(s) for s in args.seeds.split(",")]
+    warnings.simplefilter("ignore")
+    print(f"{'plant':8s} {'nx':>3s} {'gamma':>12s} {'time_s':>7s} {'evals':>6s} {'LMI-only':>12s} {'ratio':>6s} "
+          f"{'t_LMI':>6s} {'full':>10s} {'published':>10s} {'gap%':>6s}")
+    for name in names:
+        plant = LTIPlant.from_dict(plants[name], name=name)
+        nx = plant.dims["nx"]
+        if nx > args.max_states:
+            continue
+        runs = []
+        for seed in seeds:
+            t = time.perf_counter()
+            try:
+                d = synthesize_sof_hinf(plant, seed=seed)
+            except Exception as exc:  # noqa: BLE001 - report and go on to the next plant
+                print(f"{name:8s} {nx:3d} failed: {type(exc).__name__}: {exc}")
+                break
+            runs.append((d, time.perf_counter() - t))
+        if not runs:
+            continue
+        gamma = min(d.gamma for d, _ in runs)
+        worst = max(d.gamma for d, _ in runs)
+        t_med = statistics.median(t for _, t in runs)
+        evals = statistics.median(d.evaluations for d, _ in runs)
+        base, t_base = float("nan"), float("nan")
+        if not args.no_baseline:
+            t = time.perf_counter()
+            try:
+                base = synthesize_sof_hinf(plant, max_iter=100, refine=False, lower_bound=False).gamma
+            except Exception:  # noqa: BLE001 - the baseline may fail where the full design does not
+                pass
+            t_base = time.perf_counter() - t
+        pub = PUBLISHED.get(name)
+        gap = "" if pub is None else f"{100 * (worst / pub - 1):+6.2f}"
+        full = runs[0][0].full_order_gamma
+        print(f"{name:8s} {nx:3d} {gamma:12.6g} {t_med:7.1f} {evals:6.0f} {base:12.6g} {base / gamma:6.2f} {t_base:6.1f} "
+              f"{'' if full is None else f'{full:.5g}':>10s} {'' if pub is None else f'{pub:.5g}':>10s} {gap:>6s}"
+              + ("" if worst <= gamma * (1 + 1e-6) else f"  (seeds differ: worst {worst:.6g})"), flush=True)
+        if args.jsonl:
+            with open(args.jsonl, "a") as fh:
+                fh.write(json.dumps({"name": name, "nx": nx, "gamma": gamma, "worst_gamma": worst, "time_s": t_med,
+                                     "evaluations": evals, "lmi_only_gamma": base, "lmi_only_time_s": t_base,
+                                     "full_order_gamma": full, "published": pub}) + "\n")
+
+
+if __name__ == "__main__":
+    main()
