@@ -247,6 +247,20 @@ def test_fuzz_hinf(plant, opts, use_plant, flags):
     run_case(["hinf", "--max-iter", "3", "--no-refine", *extra, *opts, *flags], {"plant.json": plant})
 
 
+STRUCTURES = st.sampled_from([b"[[1]]", b"[[0]]", b"[[1, 0]]", b"[[2]]", b"[[true]]", b'"x"', b"[]", b"[[]]",
+                               b'{"mask": [[1]]}', b'{"mask": [[0]], "fixed": [[2.5]]}', b'{"fixed": [[0]]}',
+                               b'{"mask": [[1]], "fixed": [[1]]}', b'{"mask": [[1]], "fixed": [[NaN]]}'])
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(structure=st.one_of(STRUCTURES, json_text({"mask": [[1]], "fixed": [[0.0]]})), second=json_text(SMALL_PLANT),
+       two=st.booleans(), flags=st.lists(st.sampled_from(["--json", "--csv=f.csv"]), max_size=2, unique=True))
+def test_fuzz_hinf_structure_and_plants(structure, second, two, flags):
+    plants = ["--plant", "plant.json"] + (["--plant", "second.json"] if two else [])
+    run_case(["hinf", "--max-iter", "2", "--no-refine", *plants, "--structure", "structure.json", *flags],
+             {"plant.json": json.dumps(SMALL_PLANT).encode(), "second.json": second, "structure.json": structure})
+
+
 ROAD_OPTS = (("--seed", numbers(["0", "3", "-1", "18446744073709551616"])), ("--dt", numbers(["1e-3", "2e-3", "0", "1e-9"])),
              ("--speed-kmh", numbers(["60", "1e300", "0"])), ("--gq", numbers(["64e-6", "0", "2"])),
              ("--class", st.sampled_from(["A", "C", "Z", "c"])))

@@ -237,6 +237,16 @@ def test_several_plants_one_gain():
         assert s <= g * (1 + 1e-9) and s >= g * (1 - 1e-3)
     for p in (light, heavy):
         assert joint.gamma >= synthesize_sof_hinf(p, max_iter=5).gamma * (1 - 1e-6)
+    # and as good as a direct search over the two gains of the largest exact norm
+    g = np.geomspace(1e1, 1e5, 20)
+    axis = np.concatenate([-g[::-1], [0.0], g])
+
+    def worst(k):
+        return max(closed_loop_hinf_norm(p, [k], method="slycot").norm for p in (light, heavy))
+
+    start = min(((k1, k2) for k1 in axis for k2 in axis), key=worst)
+    res = minimize(worst, start, method="Nelder-Mead", options=dict(xatol=1e-4, fatol=1e-12, maxiter=3000))
+    assert joint.gamma <= min(worst(start), res.fun) * (1 + 1e-3)
     same = synthesize_sof_hinf([light, light], max_iter=5)
     assert same.gamma == pytest.approx(synthesize_sof_hinf(light, max_iter=5).gamma, rel=1e-3)
 
