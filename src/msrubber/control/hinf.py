@@ -478,8 +478,8 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     Otherwise minimises the largest closed-loop spectral abscissa over the free entries by BFGS from
     the origin, then from ``starts - 1`` seeded random gains, and stops as soon as the abscissa is below
     ``-margin * max(1, |Re lambda(A)|_max)`` in balanced coordinates (a gain that is merely stable, not
-    driven to large values, gives well-conditioned LMIs). If that level is never reached, the most
-    stable gain found is returned as long as it is stable.
+    driven to large values, gives well-conditioned LMIs). If that level is not reached within two starts
+    of the first stabilising one, the most stable gain found is returned.
 
     Parameters
     ----------
@@ -506,6 +506,7 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     worst_open = max(float(np.max(np.abs(np.linalg.eigvals(p.A).real))) for p in sc.plants)
     target = -margin * max(1.0, worst_open)
     best = (math.inf, None)
+    stable_at = None
     for k in range(starts):
         x0 = np.zeros(st.n_free) if k == 0 else rng.normal(scale=float(k), size=st.n_free)
         x, fx = _bfgs_weak_wolfe(f, x0, max_iter=200, target=target)
@@ -513,6 +514,10 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
             best = (fx, x)
         if fx < target:
             break
+        if best[0] < 0:
+            stable_at = k if stable_at is None else stable_at
+            if k - stable_at >= 2:  # stable, if short of the margin: two more tries, then take it
+                break
     if best[0] < 0:
         return sc.from_scaled(sc.expand(best[1]))
     raise InfeasibleError(

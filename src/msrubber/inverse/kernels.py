@@ -141,6 +141,9 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     m = n_grid if n_grid >= 2 else 2
     h = (B_hi - B_lo) / (m - 1)
     n_local = 0
+    c = -2  # the local cell [c, c + 1] whose two grid values the scan reuses (none yet)
+    ga = 0.0
+    gb = 0.0
     if B_lo <= B_prev <= B_hi:
         # first the grid cell that holds the previous field: a sign change there is the bracket that the
         # whole scan would choose (distance 0, and no earlier cell at distance 0 unless B_prev sits on its
@@ -156,6 +159,9 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
             if ga * gb < 0.0 and not _is_root(ga, target) and not _is_root(gb, target):
                 root, groot, k = _brent(state, gamma, target, a, b, ga, gb, tol, p, ve, scratch)
                 return root, target - groot, False, 2 + k
+        else:
+            c = -2
+    n_reused = 0
     best_dist = math.inf
     best_i = -1
     g_a = 0.0  # g at the two ends of the chosen bracket
@@ -166,9 +172,17 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     g_min = 0.0
     for i in range(m):
         B = B_lo + i * h if i < m - 1 else B_hi
-        gi = _g(state, gamma, target, B, p, ve, scratch)
+        # the local cell's two values are the same fields (the same expressions), so the same numbers
+        if i == c:
+            gi = ga
+            n_reused += 1
+        elif i == c + 1:
+            gi = gb
+            n_reused += 1
+        else:
+            gi = _g(state, gamma, target, B, p, ve, scratch)
         if _is_root(gi, target):
-            return B, target - gi, False, i + 1
+            return B, target - gi, False, i + 1 + n_local - n_reused
         if abs(gi) < min_abs:
             min_abs = abs(gi)
             min_i = i
@@ -189,7 +203,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
                 g_a = g_prev
                 g_b = gi
         g_prev = gi
-    n = m + n_local
+    n = m + n_local - n_reused
     if best_i >= 0:
         b = B_lo + best_i * h if best_i < m - 1 else B_hi
         a = B_lo + (best_i - 1) * h
@@ -201,6 +215,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     hi = min(B_lo + (min_i + 1) * h, B_hi)
     best_B = B_lo + min_i * h if min_i < m - 1 else B_hi
     best_abs = min_abs
+    best_g = g_min  # g at best_B, kept so that it is not evaluated again at the end
     # a pair of roots inside one grid cell shows up as a sign change during this search: then Brent
     invphi = 0.6180339887498949
     g_ref = g_min
@@ -233,16 +248,15 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
             x2 = lo + invphi * (hi - lo)
             s2 = _g(state, gamma, target, x2, p, ve, scratch)
         n += 1
-    f1, f2 = abs(s1), abs(s2)
-    for x, f in ((x1, f1), (x2, f2)):
-        if f < best_abs:
-            best_abs = f
+    for x, sx in ((x1, s1), (x2, s2)):
+        if abs(sx) < best_abs:
+            best_abs = abs(sx)
             best_B = x
-    g_best = _g(state, gamma, target, best_B, p, ve, scratch)
+            best_g = sx
     # a minimum of |g| that touches zero (a kink of tau(B), e.g. where the slip rule starts) counts as
     # reached when the stress is within REACH_RTOL of the target
-    reached = abs(g_best) <= REACH_RTOL * max(1.0, abs(target))
-    return best_B, target - g_best, not reached, n + 1
+    reached = abs(best_g) <= REACH_RTOL * max(1.0, abs(target))
+    return best_B, target - best_g, not reached, n
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
