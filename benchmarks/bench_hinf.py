@@ -3,7 +3,8 @@
 Run: ``python benchmarks/bench_hinf.py [NAME ...] [--max-states N] [--seeds 0,1,2]``. Default: a
 representative set (small, lightly damped, singular, and the 40-state DLR2). For every plant and seed
 it runs the full design (LMI coordinate descent + nonsmooth stage) and, as the baseline in the same run,
-the paper's method alone (the LMI coordinate descent, 100 iterations, no refinement), and prints gamma,
+the paper's method alone (the LMI coordinate descent, 100 iterations, no refinement; only up to 12
+states, beyond which its SDPs take minutes each iteration), and prints gamma,
 the time on one core, the number of exact-norm evaluations, the ratio of the two gammas, the full-order
 lower bound where the plant is regular, and the published value where one is known:
 
@@ -35,6 +36,7 @@ def main() -> None:
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the targets say
     from msrubber.control import LTIPlant, synthesize_sof_hinf
+    from msrubber.control.hinf import LMI_AUTO_MAX_STATES
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="COMPleib names (default: a representative set)")
@@ -71,7 +73,7 @@ def main() -> None:
         t_med = statistics.median(t for _, t in runs)
         evals = statistics.median(d.evaluations for d, _ in runs)
         base, t_base = float("nan"), float("nan")
-        if not args.no_baseline:
+        if not args.no_baseline and nx <= LMI_AUTO_MAX_STATES:  # beyond, 100 iterations take up to an hour
             t = time.perf_counter()
             try:
                 base = synthesize_sof_hinf(plant, max_iter=100, refine=False, lower_bound=False).gamma

@@ -289,3 +289,19 @@ def test_gradient_sampling_leaves_a_kink():
     x, fx = _gradient_sampling(f, np.array([1.0, 1.0]), f(np.array([1.0, 1.0]))[0], np.random.default_rng(0),
                                radii=(1e-1, 1e-2, 1e-3, 1e-4), max_iter=200, max_evals=20000)
     assert fx < 1e-3
+
+
+def test_lmi_stage_is_skipped_by_default_beyond_twelve_states():
+    from msrubber.control.hinf import LMI_AUTO_MAX_STATES
+
+    rng = np.random.default_rng(3)
+    n = LMI_AUTO_MAX_STATES + 1
+    A = rng.normal(size=(n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + 1.0) * np.eye(n)  # stable: K = 0 starts
+    plant = LTIPlant(A=A, Bw=rng.normal(size=(n, 1)), Bu=rng.normal(size=(n, 1)), Cz=rng.normal(size=(1, n)),
+                     Dzu=[[1.0]], Cy=rng.normal(size=(1, n)))
+    skipped = synthesize_sof_hinf(plant, refine=False, lower_bound=False)
+    assert skipped.iterations == 0 and skipped.gamma_log == [] and np.isnan(skipped.lmi_gamma)
+    assert any("LMI stage skipped" in note for note in skipped.notes)
+    run = synthesize_sof_hinf(plant, max_iter=1, refine=False, lower_bound=False)
+    assert len(run.gamma_log) >= 1 and run.lmi_gamma >= run.lmi_exact_gamma * (1 - 1e-3)

@@ -890,12 +890,16 @@ def full_order_hinf_gamma(plant: LTIPlant) -> tuple[float | None, str]:
     return (gam, "") if math.isfinite(gam) and gam > 0 else (None, f"hinfsyn returned gamma = {gam!r}")
 
 
+#: largest plant [states] whose LMI stage runs by default (``max_iter=None``)
+LMI_AUTO_MAX_STATES = 12
+
+
 def synthesize_sof_hinf(
     plant,
     K0=None,
     *,
     structure=None,
-    max_iter: int = 20,
+    max_iter: int | None = None,
     tol: float = 1e-4,
     patience: int = 3,
     refine: bool = True,
@@ -924,11 +928,12 @@ def synthesize_sof_hinf(
     structure : GainStructure or its file format, optional
         Free entries of K and values of the fixed ones (:mod:`msrubber.control.structure`); a
         decentralised controller is one. Default: every entry free.
-    max_iter : int
-        Maximum coordinate-descent (LMI) iterations (each = centring, K-step and P-step). 0 solves only
-        the first LMI. The default, 20, is where the paper's quarter car has converged; the LMI gain is
-        one start of the nonsmooth stage, which decides the result (more iterations cost SDPs, about
-        0.1 s each at 4 states and 1 s at 10).
+    max_iter : int, optional
+        Maximum coordinate-descent (LMI) iterations (each = centring, K-step and P-step); 0 solves only
+        the first LMI. Default: 20 for plants of at most ``LMI_AUTO_MAX_STATES`` (12) states, where the
+        paper's quarter car has converged; above that the LMI stage is skipped (its SDPs cost about
+        1 s at 10 states and 15 s at 28, per solve, and the LMI gain is only one start of the nonsmooth
+        stage, which decides the result). An explicit value always runs the stage.
     tol, patience : float, int
         Stop when the LMI bound improves by less than ``tol`` (relative) ``patience`` times in a row.
     refine : bool
@@ -1009,9 +1014,15 @@ def synthesize_sof_hinf(
     init_gamma = _max_norm(plants, K_init)
     if not math.isfinite(init_gamma):
         raise InfeasibleError("the initial gain does not stabilise the plant, or its norm cannot be computed")
-    steps = _LMISteps(sc, eps, solver, max_gain_norm)
-    K_lmi_s, log, it = _lmi_descent(sc, steps, sc.to_scaled(K_init), max_iter, tol, patience, relax, progress, notes)
-    K_lmi = sc.from_scaled(K_lmi_s)
+    nx = max(p.dims["nx"] for p in plants)
+    if max_iter is None and nx > LMI_AUTO_MAX_STATES:
+        notes.append(f"LMI stage skipped: {nx} states > {LMI_AUTO_MAX_STATES} (give max_iter, --max-iter, to run it)")
+        K_lmi, log, it, used = K_init, [], 0, ""
+    else:
+        steps = _LMISteps(sc, eps, solver, max_gain_norm)
+        K_lmi_s, log, it = _lmi_descent(sc, steps, sc.to_scaled(K_init), 20 if max_iter is None else int(max_iter),
+                                        tol, patience, relax, progress, notes)
+        K_lmi, used = sc.from_scaled(K_lmi_s), steps.used
     lmi_exact = _max_norm(plants, K_lmi)
     candidates = [(lmi_exact, K_lmi, False), (init_gamma, K_init, False)]
     evaluations = n_starts = 0
@@ -1045,7 +1056,7 @@ def synthesize_sof_hinf(
         K=K, gamma=cert.norm, stable=cert.stable, lmi_gamma=lmi_gamma, lmi_K=K_lmi, lmi_exact_gamma=lmi_exact,
         iterations=it, gamma_log=[float(v) for v in log], initial_K=K_init, initial_gamma=init_gamma, refined=refined,
         peak_frequency=cert.peak_frequency, spectral_abscissa=max(c.spectral_abscissa for c in certs),
-        compute_time_s=time.perf_counter() - t0, solver=steps.used, notes=notes,
+        compute_time_s=time.perf_counter() - t0, solver=used, notes=notes,
         gammas=tuple(float(c.norm) for c in certs), full_order_gamma=full, structure=st,
         evaluations=evaluations, starts=n_starts,
     )
