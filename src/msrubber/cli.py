@@ -454,8 +454,8 @@ PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, 
                    "else a minimiser of the closed-loop spectral abscissa.")
 @click.option("--max-iter", type=click.IntRange(0, 10_000), default=None,
               help="Maximum coordinate-descent (LMI) iterations (the paper's method; its gain is one start of the "
-                   "nonsmooth stage). Default: 20 up to 12 states, and the stage skipped above (its SDPs grow "
-                   "fast); a value always runs it.")
+                   "nonsmooth stage). Default: 100 up to 6 states, 20 up to 12, and the stage skipped above (its "
+                   "SDPs grow fast); a value always runs it.")
 @click.option("--no-refine", is_flag=True, help="Skip the nonsmooth refinement on the exact H-infinity norm.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the random starts.")
 @click.option("--max-gain-norm", type=Quantity("", 0.0, low_open=True), default=None,

@@ -649,7 +649,9 @@ class _LMISteps:
 
 
 def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, relax, progress, notes):
-    """The coordinate descent from ``Ks0`` (scaled); returns (scaled gain, log of bounds, iterations)."""
+    """The coordinate descent from ``Ks0`` (scaled); returns (scaled gain, log of bounds, iterations,
+    the gains at iterations 10, 20 and 50 where reached: extra starts for the nonsmooth stage, since
+    where the descent stops decides the basin it leads to)."""
     first = steps.p_step(Ks0)
     if first is None:
         raise SolverError(f"the SDP solver failed on the first LMI ({getattr(steps, 'last_error', 'unknown')})")
@@ -660,8 +662,9 @@ def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, re
         # the bounded real lemma gives gamma >= the exact norm; less means the SDP was solved inaccurately
         notes.append(f"LMI stage skipped: the SDP bound {g_best:.6g} of the initial gain is below its exact norm "
                      f"{exact0:.6g} (inaccurate SDP solution; {steps.used})")
-        return Ks0, [], 0
+        return Ks0, [], 0, []
     K_best_s, log, stall, it, rho = Ks0, [g_best], 0, 0, relax
+    checkpoints = []
     for it in range(1, max_iter + 1):
         # K-step with an interior P at the relaxed level (1 + rho) gamma, then the P-step's bound for the
         # new K; accept when that bound improves, otherwise tighten the relaxation. With rho = 0 this is
@@ -688,6 +691,8 @@ def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, re
             break
         improvement = (g_best - g_new) / g_best
         g_best, K_best_s = g_new, K_new
+        if it in (10, 20, 50):
+            checkpoints.append(K_best_s.copy())
         rho = min(relax, 2.0 * rho)
         log.append(g_best)
         if progress is not None:
@@ -695,7 +700,7 @@ def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, re
         stall = stall + 1 if improvement < tol else 0
         if stall >= patience:
             break
-    return K_best_s, log, it
+    return K_best_s, log, it, checkpoints
 
 
 def _max_norm(plants, K, method: str = "auto") -> float:
@@ -930,10 +935,11 @@ def synthesize_sof_hinf(
         decentralised controller is one. Default: every entry free.
     max_iter : int, optional
         Maximum coordinate-descent (LMI) iterations (each = centring, K-step and P-step); 0 solves only
-        the first LMI. Default: 20 for plants of at most ``LMI_AUTO_MAX_STATES`` (12) states, where the
-        paper's quarter car has converged; above that the LMI stage is skipped (its SDPs cost about
-        1 s at 10 states and 15 s at 28, per solve, and the LMI gain is only one start of the nonsmooth
-        stage, which decides the result). An explicit value always runs the stage.
+        the first LMI. Default: 100 up to 6 states, 20 up to ``LMI_AUTO_MAX_STATES`` (12), and the
+        LMI stage skipped above (an SDP costs about 0.05 s at 4 states, 0.3 s at 9 and 14 s at 28,
+        and the LMI gain is one start of the nonsmooth stage; a longer descent can lead it to a better
+        basin: COMPleib AC3 ends at 3.427 from 100 iterations and 3.61 from 20). The iterations stop
+        earlier when the bound stalls (``tol``, ``patience``). An explicit value always runs the stage.
     tol, patience : float, int
         Stop when the LMI bound improves by less than ``tol`` (relative) ``patience`` times in a row.
     refine : bool
@@ -1017,18 +1023,21 @@ def synthesize_sof_hinf(
     nx = max(p.dims["nx"] for p in plants)
     if max_iter is None and nx > LMI_AUTO_MAX_STATES:
         notes.append(f"LMI stage skipped: {nx} states > {LMI_AUTO_MAX_STATES} (give max_iter, --max-iter, to run it)")
-        K_lmi, log, it, used = K_init, [], 0, ""
+        K_lmi, log, it, used, checkpoints = K_init, [], 0, "", []
     else:
         steps = _LMISteps(sc, eps, solver, max_gain_norm)
-        K_lmi_s, log, it = _lmi_descent(sc, steps, sc.to_scaled(K_init), 20 if max_iter is None else int(max_iter),
-                                        tol, patience, relax, progress, notes)
+        if max_iter is None:  # the SDPs cost about 0.05 s up to 6 states, 0.3 s at 9 and 1 s at 12
+            max_iter = 100 if nx <= 6 else 20
+        K_lmi_s, log, it, checkpoints = _lmi_descent(sc, steps, sc.to_scaled(K_init), int(max_iter), tol, patience,
+                                                     relax, progress, notes)
         K_lmi, used = sc.from_scaled(K_lmi_s), steps.used
+        checkpoints = [sc.from_scaled(Ks) for Ks in checkpoints]
     lmi_exact = _max_norm(plants, K_lmi)
     candidates = [(lmi_exact, K_lmi, False), (init_gamma, K_init, False)]
     evaluations = n_starts = 0
     if refine:
-        found, evaluations, n_starts = _nonsmooth(sc, [K_lmi, K_init] if lmi_exact <= init_gamma else [K_init, K_lmi],
-                                                  restarts, samples, seed, max_evals, max_gain_norm)
+        given = ([K_lmi, K_init] if lmi_exact <= init_gamma else [K_init, K_lmi]) + checkpoints
+        found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals, max_gain_norm)
         candidates += found
     # certify every candidate independently (python-control) and keep the best stable one
     best = None
