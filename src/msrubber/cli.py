@@ -639,6 +639,18 @@ def _seat(ctx, param, value):
     return vals
 
 
+def _device_strategies(ctx, param, values):
+    out = {}
+    for v in values:
+        name, sep, strategy = v.partition("=")
+        if not sep or not name.strip() or not strategy.strip():
+            raise click.BadParameter(f"{v!r}: give DEVICE=STRATEGY, e.g. rear=passive-off")
+        if name.strip() in out:
+            raise click.BadParameter(f"{v!r}: device {name.strip()!r} is given twice")
+        out[name.strip()] = strategy.strip()
+    return out
+
+
 def _vehicle_options(f):
     f = click.option("--right-road", type=click.Path(dir_okay=False), default=None,
                      help="Full car: a profile CSV for the right-hand track (default: see --tracks).")(f)
@@ -683,7 +695,7 @@ def _vehicle_gain(gain, seed, model):
 
 
 def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                      inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json):
+                      inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, per_device=None):
     from .materials import MSRubber
     from .roads import iso8608_gq, random_road_pair, road_from_csv
     from .vehicle.model import load_vehicle
@@ -707,12 +719,13 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     elif model.type == "full" and road_kind == "random":
         g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
         rd, right = random_road_pair(g, speed, float(rd.time_s[-1]), rd.dt, seed, tracks, track_width=track_width(model))
-    K = _vehicle_gain(gain, seed, model) if strategy in ("hinf", "active") else None
-    lqr = vehicle_lqr_gain(model) if strategy == "lqr" else None
+    used = {strategy, *(per_device or {}).values()}
+    K = _vehicle_gain(gain, seed, model) if used & {"hinf", "active"} else None
+    lqr = vehicle_lqr_gain(model) if "lqr" in used else None
     sim = VehicleSimulation(model, strategy, rd, speed=speed, right_road=right,
                             material=MSRubber(_load_params(params, "maxwell")), gain=K, lqr_gain=lqr,
                             force_mode=force_mode, inverse_method=inverse_method, integrator=integ, actuator=actuator,
-                            seat=(0.0, 0.0) if seat is None else seat)
+                            seat=(0.0, 0.0) if seat is None else seat, device_strategies=per_device or None)
     res = sim.run()
     if out:
         res.to_csv(out)
@@ -768,13 +781,18 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
                    "tire_deflection_m, field_T, rubber_force_N, desired_force_N.")
 @click.option("--plot", type=click.Path(dir_okay=False), callback=_out_file, default=None, help="Responses against time (PNG).")
 @_vehicle_options
+@click.option("--device-strategy", "device_strategy", multiple=True, metavar="DEVICE=STRATEGY",
+              callback=_device_strategies,
+              help="Half or full car: another strategy for one device, by name (front, rear; front_left, "
+                   "front_right, rear_left, rear_right), e.g. rear=passive-off; repeatable. The others run "
+                   "--strategy.")
 @click.option("--json", "as_json", is_flag=True,
               help="One JSON object: rms (body_acceleration, suspension_deflection, tire_deflection, "
                    "weighted_body_acceleration, dynamic_tire_load), peak, vdv, coil_energy_J, compute_time_s, "
                    "newton_iterations.")
 def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, duration, dt, seed, params, gain,
              force_mode, inverse_method, tangent, newton_tol, newton_max, out, plot, vehicle, tracks, right_road, seat,
-             as_json):
+             device_strategy, as_json):
     """Simulate a car with MS-rubber suspensions (Newmark-beta with Newton, Sec. 4.1): the paper's quarter
     car by default, or a half or full car (--vehicle), each device under the strategy at its corner."""
     from .control.strategies import make_strategy
@@ -785,9 +803,9 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
     actuator = FieldActuator(tau_B=tau_b, slew_rate=slew_rate)
     rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed)
     integ = IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent)
-    if vehicle != "quarter" or right_road is not None or seat is not None:
+    if vehicle != "quarter" or right_road is not None or seat is not None or device_strategy:
         _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                          inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json)
+                          inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, device_strategy)
         return
     K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
     lqr = None

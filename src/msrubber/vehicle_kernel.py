@@ -13,10 +13,11 @@ kernel) and a backtracking line search on the force residual ``S^-1 g``; for one
 keeps the iteration safe at friction kinks, as in the quarter-car kernel. The field of each device
 comes from its strategy and inverse model, held over the step.
 
-Strategy codes (:class:`VehicleLaw`; all devices run the same law, each at its own corner): 0 constant field, 1 on-off
-skyhook on the body velocity at the corner, 2 desired force ``u = G y`` through the inverse model
-(``y = Cq q + Cv v + Cz z_g`` on the previous step; plus ``k_lin delta`` in the ``linear+u`` force law),
-3 ideal active force ``F = G y`` on the current step (a linear system, solved exactly).
+Strategy codes (:class:`VehicleLaw`, one per device, ``codes[i]``; each device at its own corner): 0 constant
+field, 1 on-off skyhook on the body velocity at the corner, 2 desired force ``u_i = (G y)_i`` through the
+inverse model (``y = Cq q + Cv v + Cz z_g`` on the previous step; plus ``k_lin delta`` in the ``linear+u``
+force law), 3 ideal active force ``F = G y`` on the current step (a linear system, solved exactly; every
+device or none). Devices may run different laws 0-2 (a semi-active front with a passive rear).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ __all__ = ["run_vehicle", "VehicleLaw", "KernelStatus", "KernelRun", "VEHICLE_CO
 
 
 class VehicleLaw(enum.IntEnum):
-    """The control law of every device, as the kernel's ``code``."""
+    """The control law of a device, as the kernel's ``codes[i]``."""
 
     CONSTANT_FIELD = 0  #: passive-on / passive-off: a fixed field
     SKYHOOK_ON_OFF = 1  #: on-off skyhook on the body velocity at the corner
@@ -89,14 +90,15 @@ def _device_forces(cur, trial, delta, B, sd, Af, p, decay, gain, F, dF):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, code, Bconst, Bon, B_lo, B_hi, klin, mode,
+def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin, mode,
                 Cq, Cv, Cz, G, p, Gm, eta, exact, state0, inv_method, inv_tol, inv_grid, newton_tol, newton_max,
                 tau_B, slew, q0):
     """Simulate over the road samples ``zg[k, tire]`` at ``t = k dt``, from rest at ``q0`` (the static
     position on the first road samples).
 
-    ``Ainv`` is ``(c4 M + c2 C + K)^-1`` (for code 3: of the closed-loop matrix, see the module
-    docstring), ``AiLT = Ainv L^T``; ``S = L Ainv L^T`` and ``Sinv`` its inverse (semi-active codes). Returns
+    ``codes`` holds each device's law (int64, length m; 3 for all devices or none). ``Ainv`` is
+    ``(c4 M + c2 C + K)^-1`` (for code 3: of the closed-loop matrix, see the module docstring),
+    ``AiLT = Ainv L^T``; ``S = L Ainv L^T`` and ``Sinv`` its inverse (semi-active codes). Returns
     ``(q, v, a, B, F, F_des, iterations, status, fail_step, fail_residual)``: status 0 on success, 1 if
     Newton did not converge at ``fail_step``.
     """
@@ -122,10 +124,14 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, code, B
     lag = math.exp(-dt / tau_B) if tau_B > 0.0 else 0.0
     B_prev = np.full(m, -1.0)
     B_act = np.zeros(m)
-    if code == 0:
-        for i in range(m):
+    active = codes[0] == 3
+    any_force = False
+    for i in range(m):
+        if codes[i] == 0:
             B_act[i] = Bconst[i]
             Bs[0, i] = Bconst[i]
+        elif codes[i] == 2:
+            any_force = True
     rhs = np.zeros(n)
     w = np.zeros(n)
     qp_pred = np.zeros(n)
@@ -159,7 +165,7 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, code, B
             for e in range(n):
                 acc += M[d, e] * (c4 * (qp[e] + dt * vp[e]) + ap[e]) + C[d, e] * (c2 * qp[e] + vp[e])
             rhs[d] += acc
-        if code == 3:
+        if active:
             # active: F = G (Cq q + Cv v + Cz z_g) with v = c2 (q - q_p) - v_p, folded into Ainv by the caller
             for d in range(n):
                 acc = 0.0
@@ -197,7 +203,7 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, code, B
                 acc += L[i, d] * qp_pred[d]
             delta[i] = acc
         # --- fields for this step, from the measurements at t_{k-1}
-        if code == 2:
+        if any_force:
             for s in range(y.shape[0]):
                 acc = 0.0
                 for d in range(n):
@@ -207,9 +213,9 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, code, B
                 y[s] = acc
         for i in range(m):
             B = 0.0
-            if code == 0:
+            if codes[i] == 0:
                 B = Bconst[i]
-            elif code == 1:
+            elif codes[i] == 1:
                 vb = 0.0
                 dl = 0.0
                 for d in range(n):

@@ -14,6 +14,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Mapping
 
 import numpy as np
 
@@ -292,7 +293,8 @@ class VehicleSimulation:
     ----------
     vehicle : str or VehicleModel
     strategy : str
-        A name of :data:`~msrubber.control.strategies.ALL_STRATEGIES`; every device runs it at its corner.
+        A name of :data:`~msrubber.control.strategies.ALL_STRATEGIES`; every device runs it at its corner,
+        except those named in ``device_strategies``.
     road : RoadProfile
         The left-hand track (and the only one of a quarter or half car).
     speed : float
@@ -306,6 +308,10 @@ class VehicleSimulation:
         ``lqr``: the state-feedback gain (m x 2n) over [q, v].
     seat : (float, float)
         Seat point (x forward, y left) from the centre of mass [m], for the seat acceleration.
+    device_strategies : mapping, optional
+        Device name (``front``, ``rear``, or ``front_left`` ...) -> strategy for that device, e.g. a
+        semi-active front axle over a passive rear: ``{"rear": "passive-off"}``. ``active`` and ``lqr``
+        act on the whole vehicle and cannot be mixed with other laws.
     """
 
     vehicle: object
@@ -325,6 +331,7 @@ class VehicleSimulation:
     c_sky: float = SKYHOOK_C
     c_ground: float = GROUNDHOOK_C
     hybrid_alpha: float = HYBRID_ALPHA
+    device_strategies: dict | None = None
 
     def __post_init__(self):
         self.model = load_vehicle(self.vehicle)
@@ -343,25 +350,39 @@ class VehicleSimulation:
             raise InputError(f"seat = {self.seat!r} must be two numbers (x, y) [m]") from None
         if len(self.seat) != 2 or not all(math.isfinite(v) and abs(v) <= 10 for v in self.seat):
             raise InputError(f"seat = {self.seat!r} must be two finite numbers (x, y) within 10 m [m]")
+        if self.device_strategies is not None and not isinstance(self.device_strategies, Mapping):
+            raise InputError(f"device_strategies = {self.device_strategies!r} must map device names to strategies")
+        self.device_strategy_names()  # unknown names and mixtures are refused now, not at run()
 
     # ------------------------------------------------------------------ kernel arguments
-    def _strategy_arrays(self):
-        mdl = self.model
-        m = mdl.n_devices
+    def device_strategy_names(self) -> tuple:
+        """The strategy of every device, in device order: ``strategy`` unless ``device_strategies`` names
+        the device (resolved by name here, once, so that the kernel sees only indices)."""
+        names = self.model.device_names
+        per = dict(self.device_strategies or {})
+        unknown = [k for k in per if k not in names]
+        if unknown:
+            raise InputError(f"device_strategies names device {unknown[0]!r}; this {self.model.type} car has "
+                             f"{', '.join(names)}")
+        out = tuple(per.get(name, self.strategy) for name in names)
+        for name, st in zip(names, out):
+            if st not in ALL_STRATEGIES:
+                raise InputError(f"unknown strategy {st!r} for device {name!r}; choose from {', '.join(ALL_STRATEGIES)}")
+        whole = [st for st in ("active", "lqr") if st in out]
+        if whole and len(set(out)) > 1:
+            raise InputError(f"the {whole[0]} strategy acts on the whole vehicle: give it to every device or none "
+                             f"(got {dict(zip(names, out))})")
+        return out
+
+    def _law(self, s: str, m: int):
+        """``(code, constant field, measured outputs, G)`` of one strategy at every corner (G: m x ny)."""
         opts = self.inverse_options
-        k_lin = np.array([d.linear_stiffness(EQ30_MODULUS) for d in mdl.devices])
-        zeros = np.zeros(m)
-        s = self.strategy
-        meas = ("tire-deflection", "body-velocity")
-        G = np.zeros((m, 2 * m))
-        code = VehicleLaw.SEMI_ACTIVE_FORCE
-        Bconst, Bon = zeros.copy(), np.full(m, opts.B_upper)
         if s in ("passive-on", "passive-off"):
-            code = VehicleLaw.CONSTANT_FIELD
-            Bconst = np.full(m, opts.B_upper if s == "passive-on" else 0.0)
-        elif s == "skyhook":
-            code = VehicleLaw.SKYHOOK_ON_OFF
-        elif s in ("hinf", "active"):
+            return VehicleLaw.CONSTANT_FIELD, (opts.B_upper if s == "passive-on" else 0.0), (), np.zeros((m, 0))
+        if s == "skyhook":
+            return VehicleLaw.SKYHOOK_ON_OFF, 0.0, (), np.zeros((m, 0))
+        meas = ("tire-deflection", "body-velocity")
+        if s in ("hinf", "active"):
             K = PAPER_K if self.gain is None else self.gain
             try:
                 Karr = np.asarray(K, dtype=float)
@@ -371,21 +392,27 @@ class VehicleSimulation:
                 raise ParameterError(f"gain has {Karr.size} entries; give two finite gains (tire deflection, body "
                                      f"velocity) for every corner or a full {m} x {2 * m} gain")
             G = Karr.reshape(m, 2 * m) if Karr.size == 2 * m * m and m > 1 else _decentralised(Karr, m)
-            if s == "active":
-                code = VehicleLaw.ACTIVE
-        elif s == "skyhook-continuous":
-            meas = ("body-velocity",)
-            G = _decentralised([self.c_sky], m)
-        elif s == "groundhook":
-            meas = ("wheel-velocity",)
-            G = _decentralised([-self.c_ground], m)
-        elif s == "hybrid":
+            return (VehicleLaw.ACTIVE if s == "active" else VehicleLaw.SEMI_ACTIVE_FORCE), 0.0, meas, G
+        if s == "skyhook-continuous":
+            return VehicleLaw.SEMI_ACTIVE_FORCE, 0.0, ("body-velocity",), _decentralised([self.c_sky], m)
+        if s == "groundhook":
+            return VehicleLaw.SEMI_ACTIVE_FORCE, 0.0, ("wheel-velocity",), _decentralised([-self.c_ground], m)
+        if s == "hybrid":
             a = float(self.hybrid_alpha)
             if not 0 <= a <= 1:
                 raise ParameterError(f"hybrid_alpha = {a!r} must lie in [0, 1]")
-            meas = ("body-velocity", "wheel-velocity")
-            G = _decentralised([a * self.c_sky, -(1 - a) * self.c_ground], m)
-        elif s == "lqr":
+            return (VehicleLaw.SEMI_ACTIVE_FORCE, 0.0, ("body-velocity", "wheel-velocity"),
+                    _decentralised([a * self.c_sky, -(1 - a) * self.c_ground], m))
+        raise InputError(f"unknown strategy {s!r}")  # lqr is handled by the caller
+
+    def _strategy_arrays(self):
+        mdl = self.model
+        m = mdl.n_devices
+        k_lin = np.array([d.linear_stiffness(EQ30_MODULUS) for d in mdl.devices])
+        per_device = self.device_strategy_names()
+        codes = np.zeros(m, dtype=np.int64)
+        Bconst, Bon = np.zeros(m), np.full(m, self.inverse_options.B_upper)
+        if per_device[0] == "lqr":
             if self.lqr_gain is None:
                 raise ParameterError("the lqr strategy needs lqr_gain (m x 2n over [q, v])")
             Kl = np.asarray(self.lqr_gain, dtype=float)
@@ -393,20 +420,39 @@ class VehicleSimulation:
                 raise ParameterError(f"lqr_gain must have shape ({m}, {2 * mdl.n_dof}), got {Kl.shape}")
             Cq = np.vstack([np.eye(mdl.n_dof), np.zeros((mdl.n_dof, mdl.n_dof))])
             Cv = np.vstack([np.zeros((mdl.n_dof, mdl.n_dof)), np.eye(mdl.n_dof)])
-            return code, Bconst, Bon, k_lin, -Kl, Cq, Cv, np.zeros((2 * mdl.n_dof, mdl.n_tires))
-        Cq, Cv, Cz = vehicle_sensors(mdl, meas)
-        return code, Bconst, Bon, k_lin, G, Cq, Cv, Cz
+            codes[:] = VehicleLaw.SEMI_ACTIVE_FORCE
+            return codes, Bconst, Bon, k_lin, -Kl, Cq, Cv, np.zeros((2 * mdl.n_dof, mdl.n_tires))
+        # one block of sensors per distinct strategy; each device's row of G reads its own strategy's block
+        blocks_q, blocks_v, blocks_z, blocks_G = [], [], [], []
+        for s in dict.fromkeys(per_device):  # distinct, in device order
+            code, b_const, meas, G_s = self._law(s, m)
+            rows = np.array([st == s for st in per_device])
+            codes[rows] = code
+            Bconst[rows] = b_const
+            if meas:
+                Cq_s, Cv_s, Cz_s = vehicle_sensors(mdl, meas)
+                blocks_q.append(Cq_s)
+                blocks_v.append(Cv_s)
+                blocks_z.append(Cz_s)
+                blocks_G.append(np.where(rows[:, None], G_s, 0.0))
+        if blocks_G:
+            Cq, Cv, Cz, G = np.vstack(blocks_q), np.vstack(blocks_v), np.vstack(blocks_z), np.hstack(blocks_G)
+        else:  # no sensors needed (passive and on-off laws): one dummy row the kernel never reads
+            Cq, Cv, Cz = vehicle_sensors(mdl, ("body-velocity",))
+            G = np.zeros((m, Cq.shape[0]))
+        return codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz
 
     def _kernel_arguments(self, dt: float) -> tuple:
         mdl = self.model
-        code, Bconst, Bon, k_lin, G, Cq, Cv, Cz = self._strategy_arrays()
+        codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz = self._strategy_arrays()
+        active = bool(codes[0] == VehicleLaw.ACTIVE)
         c2, c4 = 2.0 / dt, 4.0 / (dt * dt)
         K, C = mdl.K.copy(), mdl.C.copy()
-        if code == VehicleLaw.ACTIVE:
+        if active:
             # the ideal actuator replaces the rubber by its linearised stiffness (Eq. 30) beside the spring
             K = K + sum(k * np.outer(ell, ell) for k, ell in zip(k_lin, mdl.L))
         A = c4 * mdl.M + c2 * C + K
-        if code == VehicleLaw.ACTIVE:
+        if active:
             A = A + mdl.L.T @ G @ Cq + c2 * mdl.L.T @ G @ Cv
         Ainv = np.linalg.inv(A)
         S = mdl.L @ Ainv @ mdl.L.T
@@ -420,7 +466,7 @@ class VehicleSimulation:
         f = np.ascontiguousarray
         return (dt, f(mdl.M), f(C), f(mdl.L), f(mdl.body_rows), f(mdl.T), f(mdl.k_tire), Af, sd, f(Ainv),
                 f(Ainv @ mdl.L.T), f(S),
-                f(Sinv), int(code), Bconst, Bon, float(opts.B_lower), float(opts.B_upper), k_lin, mode, f(Cq), f(Cv),
+                f(Sinv), codes, Bconst, Bon, float(opts.B_lower), float(opts.B_upper), k_lin, mode, f(Cq), f(Cv),
                 f(Cz), f(G), p, Gm, eta, exact, state0, _method_code(self.inverse_method), float(opts.tol),
                 int(opts.n_grid), float(integ.newton_tol), int(integ.newton_max), float(self.actuator.tau_B),
                 self.actuator.kernel_slew)
@@ -464,4 +510,6 @@ class VehicleSimulation:
                 f"{self.integrator.newton_tol:g} N)")
         return VehicleResult(self.strategy, self.model, road.time_s, zg, out.q, out.v, out.a, out.field, out.force,
                              out.desired_force, int(out.iterations.sum()), elapsed, self.seat, self.actuator,
-                             {"dt_s": dt, "road": road.description, "speed_m_s": self.speed})
+                             {"dt_s": dt, "road": road.description, "speed_m_s": self.speed,
+                              **({"device_strategies": dict(zip(mdl.device_names, self.device_strategy_names()))}
+                                 if self.device_strategies else {})})

@@ -181,3 +181,17 @@ def test_half_car_decentralised_gain(tmp_path):
         cen = synthesize_sof_hinf(plant, max_gain_norm=VEHICLE_MAX_GAIN_NORM)
     assert np.all(dec.K[0, 2:] == 0) and np.all(dec.K[1, :2] == 0)
     assert dec.gamma >= cen.gamma * (1 - 1e-6)
+
+
+def test_device_strategy_by_name():
+    r = run("simulate", "--vehicle", "half", "--strategy", "hinf", "--device-strategy", "rear=passive-off",
+            "--road", "bump", "--duration", "0.5", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["device_strategies"] == {"front": "hinf", "rear": "passive-off"}
+    assert out["corners"]["rear"]["rms"]["suspension_deflection"] > 0
+    for args, needle in ((["--device-strategy", "middle=hinf"], "this half car has front, rear"),
+                         (["--device-strategy", "rear"], "give DEVICE=STRATEGY"),
+                         (["--device-strategy", "rear=active"], "acts on the whole vehicle")):
+        r = run("simulate", "--vehicle", "half", "--duration", "0.2", *args)
+        assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -220,3 +220,36 @@ def test_full_car_geometry_static_roll_and_loads():
     half = half_vehicle(m / 2, 1200.0, a, b)
     hw = np.diag(half.M)[2:]
     assert (half.static_load - hw * GRAVITY) @ half.tire_x == pytest.approx(0.0, abs=1e-9)
+
+
+def test_strategies_per_device_by_name():
+    """A symmetric half car decouples into two quarter cars, so a front under hinf and a rear under
+    passive-on must each equal that quarter car under its own strategy."""
+    m, a = 1000.0, 1.3
+    half = half_vehicle(m, m * a * a, a, a)
+    road = bump_road(duration=2.0)
+    speed = 20.0
+    res = VehicleSimulation(half, "hinf", road, speed=speed, integrator=TIGHT,
+                            device_strategies={"rear": "passive-on"}).run()
+    assert res.meta["device_strategies"] == {"front": "hinf", "rear": "passive-on"}
+    zg = road_inputs(half, road, speed)
+    quarter = quarter_vehicle(body_mass=m / 2)
+    for corner, strategy in (("front", "hinf"), ("rear", "passive-on")):
+        i = res.corners[corner]
+        q = VehicleSimulation(quarter, strategy, type(road)(road.time_s, zg[:, i], "file"), integrator=TIGHT).run()
+        scale = np.max(np.abs(q.suspension_deflection(0)))
+        assert np.max(np.abs(res.suspension_deflection(i) - q.suspension_deflection(0))) <= 1e-9 * scale, corner
+        assert np.allclose(res.field_T[:, i], q.field_T[:, 0], rtol=0, atol=1e-7), corner
+
+
+@pytest.mark.parametrize("per_device, needle", [
+    ({"middle": "hinf"}, "names device 'middle'"),
+    ({"rear": "nope"}, "unknown strategy 'nope' for device 'rear'"),
+    ({"rear": "active"}, "acts on the whole vehicle"),
+    (["rear"], "must map device names"),
+])
+def test_bad_device_strategies(per_device, needle):
+    from msrubber import InputError
+
+    with pytest.raises(InputError, match=needle):
+        VehicleSimulation("half", "hinf", bump_road(duration=0.5), device_strategies=per_device)
