@@ -33,6 +33,7 @@ bound that no static gain can beat.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -145,13 +146,13 @@ class _Scaled:
     def from_scaled(self, Ks):
         return np.diag(self.Su) @ Ks @ np.diag(1 / self.Sy)
 
-    @property
+    @functools.cached_property
     def fixed_s(self) -> np.ndarray:
         return self.to_scaled(self.structure.fixed)
 
     def expand(self, x) -> np.ndarray:
         """Scaled gain from its free entries."""
-        Ks = self.fixed_s
+        Ks = self.fixed_s.copy()
         Ks[self.structure.mask] = x
         return Ks
 
@@ -167,7 +168,7 @@ class _Scaled:
             return False
         return max_gain_norm is None or bool(np.linalg.norm(self.from_scaled(Ks)) <= max_gain_norm)
 
-    @property
+    @functools.cached_property  # evaluated at every trial gain of the optimisation: computed once
     def a_norm(self) -> float:
         return max(float(np.linalg.norm(p.A, 2)) for p in self.plants)
 
