@@ -30,6 +30,7 @@ import numpy as np
 
 from ._numba import njit
 from .integrators.linear import solve_small_into
+from .integrators.newmark import newmark_update
 from .inverse.kernels import solve_into
 from .materials.kernels import maxwell_coefficients, step_coeffs_into
 
@@ -183,8 +184,7 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
                     acc += Ainv[d, e] * rhs[e]
                 Q[k, d] = acc
             for d in range(n):
-                V[k, d] = c2 * (Q[k, d] - qp[d]) - vp[d]
-                A[k, d] = c4 * (Q[k, d] - qp[d] - dt * vp[d]) - ap[d]
+                V[k, d], A[k, d] = newmark_update(Q[k, d], qp[d], vp[d], ap[d], dt)
             for i in range(m):
                 acc = 0.0
                 for e in range(n):
@@ -329,8 +329,7 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
                 acc -= AiLT[d, i] * F[i]
             Q[k, d] = acc
         for d in range(n):
-            V[k, d] = c2 * (Q[k, d] - qp[d]) - vp[d]
-            A[k, d] = c4 * (Q[k, d] - qp[d] - dt * vp[d]) - ap[d]
+            V[k, d], A[k, d] = newmark_update(Q[k, d], qp[d], vp[d], ap[d], dt)
         for i in range(m):
             Fr[k, i] = F[i]
         cur, trial = trial, cur

@@ -9,8 +9,10 @@ and Newton corrections ``dq = -S^-1 R`` with ``q += dq``, ``v += 2/dt dq``, ``a 
 (Eqs. 44-46), ``S = 4 M/dt^2 + 2 C/dt + K + dF/dq`` (Eq. 47). The rule is second-order accurate and
 conserves energy exactly for undamped linear systems.
 
-:func:`newmark_kinematics` and :func:`newmark_correct` are compiled so that the quarter-car kernel
-(:mod:`msrubber.simulation_kernel`) uses the same formulas; :func:`solve_newmark` is a general, plain
+:func:`newmark_kinematics`, :func:`newmark_acceleration`, :func:`newmark_update` and
+:func:`newmark_correct` are compiled so that the kernels (the quarter car's,
+:mod:`msrubber.simulation_kernel`, and every vehicle's, :mod:`msrubber.vehicle_kernel`) use these
+formulas and no copies of them; :func:`solve_newmark` is a general, plain
 driver for any residual (used for tests and small systems).
 """
 
@@ -24,7 +26,7 @@ from .._numba import njit
 
 from ..exceptions import ConvergenceError, InputError
 
-__all__ = ["newmark_kinematics", "newmark_acceleration", "newmark_correct", "solve_newmark", "NewmarkResult"]
+__all__ = ["newmark_kinematics", "newmark_acceleration", "newmark_update", "newmark_correct", "solve_newmark", "NewmarkResult"]
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -39,6 +41,15 @@ def newmark_kinematics(q_prev, v_prev, a_prev, a_new, dt):
 def newmark_acceleration(q, q_prev, v_prev, a_prev, dt):
     """The acceleration at the end of a step that reaches position ``q`` (inverse of the rule above)."""
     return 4.0 / (dt * dt) * (q - q_prev - dt * v_prev) - a_prev
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def newmark_update(q, q_prev, v_prev, a_prev, dt):
+    """Velocity and acceleration at the end of a step that reaches position ``q``: both Newmark
+    relations, ``a = 4/dt^2 (q - q_prev - dt v_prev) - a_prev`` and ``v = v_prev + dt/2 (a_prev + a)``
+    (what the vehicle kernel does once its Newton iteration has found ``q``)."""
+    a = newmark_acceleration(q, q_prev, v_prev, a_prev, dt)
+    return v_prev + 0.5 * dt * (a_prev + a), a
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
