@@ -946,13 +946,16 @@ def synthesize_sof_hinf(
     refine : bool
         Run the nonsmooth optimisation of the exact norm after the LMIs.
     restarts : int
-        Extra starts of the nonsmooth stage beyond the initial and LMI gains: the best of ``samples``
+        Extra starts of the nonsmooth stage beyond the initial gain and the LMI gains (at the end of the
+        descent and at its iterations 10, 20 and 50): the best of ``samples``
         seeded random gains that stabilise every plant (log-uniform magnitudes over six decades around
         the initial gain, random signs), or random gains stabilised first where too few of them do.
     samples : int
         Random gains evaluated to choose the extra starts.
     max_evals : int
-        Budget of norm evaluations of each start (deterministic: the same on every machine).
+        Budget of norm evaluations (deterministic: the same on every machine): every start gets a tenth
+        of it (at least 200), the best two starts the whole budget, and the polishing of the best point
+        (gradient sampling and BFGS cycles) at most three budgets.
     seed : int
         Seed of every random start and sample.
     solver : str, optional
