@@ -305,3 +305,13 @@ def test_lmi_stage_is_skipped_by_default_beyond_twelve_states():
     assert any("LMI stage skipped" in note for note in skipped.notes)
     run = synthesize_sof_hinf(plant, max_iter=1, refine=False, lower_bound=False)
     assert len(run.gamma_log) >= 1 and run.lmi_gamma >= run.lmi_exact_gamma * (1 - 1e-3)
+
+
+def test_integrator_at_minus_1e_17_is_not_taken_as_stable():
+    """COMPleib CSE1 has an eigenvalue at -9.4e-17: K = 0 is not a stabilising start (its norm is
+    infinite); the design must stabilise the integrator first."""
+    plant = LTIPlant(A=[[-1e-17, 0.0], [0.0, -1.0]], Bw=[[1.0], [0.0]], Bu=[[1.0], [1.0]], Cz=[[1.0, 0.0], [0.0, 0.0]],
+                     Dzu=[[0.0], [1.0]], Cy=[[1.0, 0.0]])
+    d = synthesize_sof_hinf(plant, max_iter=3)
+    assert d.stable and np.isfinite(d.gamma) and d.spectral_abscissa < -1e-6
+    assert d.gamma == pytest.approx(closed_loop_hinf_norm(plant, d.K).norm, rel=1e-9)

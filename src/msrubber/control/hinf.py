@@ -426,7 +426,7 @@ def _check_sof_stabilizable(plant: LTIPlant) -> None:
     n = plant.A.shape[0]
     where = f"plant {plant.name!r}: " if plant.name else ""
     for lam in np.linalg.eigvals(plant.A):
-        if lam.real < 0:
+        if lam.real < -_marginal(plant):  # a mode at -1e-16 is an integrator in floating point
             continue
         ctrb = np.hstack([lam * np.eye(n) - plant.A, plant.Bu])
         obsv = np.vstack([lam * np.eye(n) - plant.A, plant.Cy])
@@ -471,6 +471,12 @@ def _max_abscissa(plants, K) -> float:
     return max(float(np.max(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants)
 
 
+def _marginal(plant: LTIPlant) -> float:
+    """Real parts above ``-_marginal`` count as on the imaginary axis [1/s]: COMPleib CSE1 has an
+    eigenvalue at -9.4e-17 (an integrator), whose H-infinity norm is infinite."""
+    return 1e-9 * max(1.0, float(np.linalg.norm(plant.A, 2)))
+
+
 def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-2,
                      max_gain_norm: float | None = None, structure=None) -> np.ndarray:
     """A static gain K (nu x ny) that stabilises the closed loop of every plant, kept small.
@@ -497,7 +503,8 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     plants = _as_plants(plant)
     d = plants[0].dims
     st = _as_structure(structure, d["nu"], d["ny"])
-    if _max_abscissa(plants, st.fixed) < 0:
+    margin_0 = max(_marginal(p) for p in plants)
+    if _max_abscissa(plants, st.fixed) < -margin_0:
         return st.fixed.copy()
     for p in plants:
         _check_sof_stabilizable(p)
@@ -519,7 +526,7 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
             stable_at = k if stable_at is None else stable_at
             if k - stable_at >= 2:  # stable, if short of the margin: two more tries, then take it
                 break
-    if best[0] < 0:
+    if best[0] < 0 and _max_abscissa(plants, sc.from_scaled(sc.expand(best[1]))) < -margin_0:
         return sc.from_scaled(sc.expand(best[1]))
     raise InfeasibleError(
         f"no stabilising static output feedback found from {starts} starts (best closed-loop spectral abscissa "
