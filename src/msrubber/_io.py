@@ -187,26 +187,32 @@ def atomic_path(path: str | os.PathLike[str], *, immediate: bool = False) -> Ite
     except OSError as exc:
         raise OutputError(f"cannot write {str(target)!r}: {_why(exc)}") from None
     tmp_path = Path(tmp)
+    handed_over = False  # renamed, or queued for the transaction's rename
+    # one guard from the creation of the temporary file to its rename: an interrupt (Ctrl-C) may land
+    # between any two bytecodes, also after the body and before the rename (seen in CI under load: a
+    # '.msrubber-*.part.json' left in a Monte Carlo job's parts folder)
     try:
-        os.fchmod(fd, stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask())
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-    try:
+        try:
+            os.fchmod(fd, stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask())
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
         try:
             yield tmp_path
         except OSError as exc:
             if isinstance(exc, MSRubberError):
                 raise
             raise OutputError(f"cannot write {str(target)!r}: {_why(exc)}") from None
+        if _STACK and not immediate:
+            _STACK[-1].pending.append((tmp_path, target))
+        else:
+            _replace(tmp_path, target)
+        handed_over = True
     except BaseException:
-        _unlink_quietly(tmp_path)
+        if not handed_over:
+            _unlink_quietly(tmp_path)  # quiet if the rename had already happened
         raise
-    if _STACK and not immediate:
-        _STACK[-1].pending.append((tmp_path, target))
-    else:
-        _replace(tmp_path, target)
 
 
 def check_writable(path: str | os.PathLike[str], folder: bool = False) -> Path:
