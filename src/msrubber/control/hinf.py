@@ -656,6 +656,11 @@ class _LMISteps:
         return float(self.gK.value), np.array(self.K.value)
 
 
+#: smallest relative relaxation of the centring step before an iteration gives up: 0.2 shrinks fourfold
+#: to 3e-3 in four tries (12 SDPs); down to 1e-6 it took nine (27 SDPs, 67 s on COMPleib TF1, for nothing)
+RHO_MIN = 1e-3
+
+
 def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, relax, progress, notes):
     """The coordinate descent from ``Ks0`` (scaled); returns (scaled gain, log of bounds, iterations,
     the gains at iterations 10, 20 and 50 where reached: extra starts for the nonsmooth stage, since
@@ -678,7 +683,7 @@ def _lmi_descent(sc: _Scaled, steps: _LMISteps, Ks0, max_iter, tol, patience, re
         # new K; accept when that bound improves, otherwise tighten the relaxation. With rho = 0 this is
         # the plain alternation, which stalls at once on the quarter car (the tight P pins K).
         accepted = None
-        while rho >= 1e-6:
+        while rho >= RHO_MIN:
             Pc = steps.centre(K_best_s, max(g_best, 1e-12) * (1 + rho))
             ks = None if Pc is None else steps.k_step(Pc)
             ps = None if ks is None else steps.p_step(ks[1])
