@@ -494,6 +494,8 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
     else:
         if plot:
             raise click.UsageError("--plot draws the quarter car's Figure 8; use --csv with --plant")
+        if csv_out and len(plant_files) > 1:
+            raise click.UsageError("--csv writes one plant's frequency responses; give one --plant with --csv")
         plants = [load_plant(f) for f in plant_files]
         plant = plants[0]
     nu, ny = plant.dims["nu"], plant.dims["ny"]
@@ -507,8 +509,6 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
         if len(names) == 2:
             pk = closed_loop_hinf_norm(plant, np.array([PAPER_HINF_K])).norm
             extra["paper_K_norm"] = pk if np.isfinite(pk) else None  # null: the published K is unstable here
-    if csv_out and not quarter_car and len(plants) > 1:
-        raise click.UsageError("--csv writes one plant's frequency responses; give one --plant with --csv")
     if plot or csv_out:
         from .control import closed_loop_frequency_response
 
