@@ -28,7 +28,7 @@ import numpy as np
 
 from .exceptions import DataError, MSRubberError, OutputError
 
-__all__ = ["atomic_write_text", "atomic_path", "check_writable", "ensure_dir", "output_transaction", "read_text", "read_json",
+__all__ = ["atomic_write_text", "atomic_path", "immediate_outputs", "check_writable", "ensure_dir", "output_transaction", "read_text", "read_json",
            "read_csv_columns", "MAX_INPUT_BYTES"]
 
 #: largest input text file read [bytes]; a larger file is refused before it is read
@@ -65,7 +65,7 @@ class _Transaction:
         self.created_dirs.clear()
 
 
-_STACK: list[_Transaction] = []
+_STACK: list[_Transaction | None] = []  # None: an immediate_outputs() block
 
 
 @contextmanager
@@ -82,6 +82,17 @@ def output_transaction() -> Iterator[_Transaction]:
     finally:
         _STACK.remove(tx)
     tx.commit()
+
+
+@contextmanager
+def immediate_outputs() -> Iterator[None]:
+    """Inside this block, :func:`atomic_path` renames at once even within a transaction: for caches and
+    resumable results, which must survive an interruption of the command that writes them."""
+    _STACK.append(None)
+    try:
+        yield
+    finally:
+        del _STACK[len(_STACK) - 1 - _STACK[::-1].index(None)]
 
 
 def _unlink_quietly(p: Path) -> None:
@@ -144,7 +155,7 @@ def ensure_dir(path: str | os.PathLike[str]) -> Path:
             continue
         except OSError as exc:
             raise OutputError(f"cannot create folder {str(m)!r}: {_why(exc)}") from None
-        if _STACK:
+        if _STACK and _STACK[-1] is not None:
             _STACK[-1].created_dirs.append(m)
     return d
 
@@ -204,7 +215,7 @@ def atomic_path(path: str | os.PathLike[str], *, immediate: bool = False) -> Ite
             if isinstance(exc, MSRubberError):
                 raise
             raise OutputError(f"cannot write {str(target)!r}: {_why(exc)}") from None
-        if _STACK and not immediate:
+        if _STACK and _STACK[-1] is not None and not immediate:
             _STACK[-1].pending.append((tmp_path, target))
         else:
             _replace(tmp_path, target)

@@ -12,6 +12,7 @@ import click
 import numpy as np
 
 from .exceptions import MSRubberError
+from .parameter_sets import wang2021
 from .limits import (
     MAX_FIELD_T, MAX_FREQUENCY_HZ, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, MAX_STRAIN_AMPLITUDE, MIN_DT_S,
 )
@@ -111,14 +112,9 @@ def _quiet_option(f):
 
 
 def _load_params(params: str | None, model: str):
-    from .materials import load_parameters
-    from .parameter_sets import DEFAULT_FRACTIONAL, DEFAULT_MAXWELL, available_parameter_sets, get_parameter_set
+    from .study.build import resolve_parameters
 
-    if params is None:
-        return get_parameter_set(DEFAULT_MAXWELL if model == "maxwell" else DEFAULT_FRACTIONAL)
-    if params in available_parameter_sets():
-        return get_parameter_set(params)
-    return load_parameters(params)
+    return resolve_parameters(params, model)
 
 
 def _jsonable(obj, path="result"):
@@ -343,7 +339,7 @@ def _inverse_model_options(f):
                      help="Robust method: fields scanned for sign changes.")(f)
     f = click.option("--tol", type=Quantity("T", 0.0, 1.0, low_open=True), default=1e-6, show_default=True,
                      help="Tolerance on the field [T].")(f)
-    f = click.option("--b-upper", type=Quantity("T", 0.0, MAX_FIELD_T, low_open=True), default=0.83, show_default=True,
+    f = click.option("--b-upper", type=Quantity("T", 0.0, MAX_FIELD_T, low_open=True), default=wang2021.FIELD_RANGE_T[1], show_default=True,
                      help="Upper field bound [T].")(f)
     f = click.option("--b-lower", type=FIELD, default=0.0, show_default=True, help="Lower field bound [T], >= 0.")(f)
     f = click.option("--params", "params", default=None, metavar="FILE.json|NAME",
@@ -431,7 +427,7 @@ def inverse_cmd(input_file, out_file, method, params, b_lower, b_upper, tol, n_g
     click.echo(f"{t.size} steps: {int(sat.sum())} saturated ({100 * sat.mean():.2f} %); wrote {out_file}", err=True)
 
 
-PAPER_HINF_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2, for alpha = 4, beta = 10
+PAPER_HINF_K = wang2021.HINF_K  # Wang et al. (2021), Sec. 3.2, for alpha = 4, beta = 10
 
 
 @cli.command()
@@ -539,18 +535,7 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
             from .plotting import plot_frequency_responses
 
             plot_frequency_responses(cols, labels, plot, title=f"gamma = {design.gamma:.4g}, K = {np.round(design.K.ravel(), 1).tolist()}")
-    K_out = design.K.ravel().tolist() if design.K.shape[0] == 1 else design.K.tolist()
-    lmi_gamma = design.lmi_gamma if np.isfinite(design.lmi_gamma) else None  # null: no reliable LMI solution
-    out = {"gamma": design.gamma, "K": K_out, "stable": design.stable, "lmi_gamma": lmi_gamma,
-           "iterations": design.iterations,
-           "lmi_exact_gamma": design.lmi_exact_gamma if np.isfinite(design.lmi_exact_gamma) else None,
-           "lmi_K": design.lmi_K.ravel().tolist() if design.K.shape[0] == 1 else design.lmi_K.tolist(),
-           "initial_gamma": design.initial_gamma, "refined": design.refined, "gamma_log": design.gamma_log,
-           # null when the peak is the feedthrough, at infinite frequency
-           "peak_frequency_rad_s": design.peak_frequency if np.isfinite(design.peak_frequency) else None,
-           "compute_time_s": design.compute_time_s, "solver": design.solver, "notes": design.notes,
-           "gammas": list(design.gammas), "full_order_gamma": design.full_order_gamma,
-           "structure": design.structure.to_dict(), "evaluations": design.evaluations, **extra}
+    out = {**design.to_dict(), **extra}
     if as_json:
         _emit_json(out)
         return
@@ -584,17 +569,16 @@ def _road_options(f):
 
 
 def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed):
-    from .roads import bump_road, iso8608_gq, random_road, road_from_csv
+    from .roads import iso8608_gq, road_from_csv
+    from .study.build import paper_bump, paper_random_road
 
     if road_class and gq is not None:
         raise click.UsageError("give either --class or --gq, not both")
     if kind == "bump":
-        return bump_road(0.04, 5.0, 25.0 if speed_kmh is None else speed_kmh / 3.6,
-                         duration=5.0 if duration is None else duration, dt=dt)
+        return paper_bump(speed_kmh, duration, dt)
     if kind == "random":
-        g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
-        return random_road(g, (60.0 if speed_kmh is None else speed_kmh) / 3.6,
-                           duration=5.0 if duration is None else duration, dt=dt, seed=seed)
+        g = iso8608_gq(road_class) if road_class else gq
+        return paper_random_road(seed, g, speed_kmh, duration, dt)
     if road_class or gq is not None:
         raise click.UsageError("--class and --gq describe a random road; a road file has its own profile")
     return road_from_csv(kind, dt=dt, speed=None if speed_kmh is None else speed_kmh / 3.6, duration=duration)
@@ -618,11 +602,9 @@ def _gain(gain: str, seed: int):
     if gain == "paper":
         return PAPER_HINF_K
     if gain in ("design", "decentralised", "lmi"):  # one device: decentralised is the full design
-        from .control import LTIPlant, synthesize_sof_hinf
-        from .vehicle import hinf_plant_matrices
+        from .study.build import design_gain
 
-        d = synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), seed=seed)
-        return tuple((d.K if gain == "design" else d.lmi_K).ravel())
+        return tuple(np.ravel(design_gain("quarter", "lmi" if gain == "lmi" else "design", seed=seed).K))
     vals = FLOATS.convert(gain, None, None)
     if len(vals) != 2:
         raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2",
@@ -678,14 +660,9 @@ def _vehicle_gain(gain, seed, model):
     if gain == "paper":
         return PAPER_HINF_K
     if gain in ("design", "decentralised", "lmi"):
-        from .control import GainStructure, LTIPlant, synthesize_sof_hinf
-        from .vehicle.model import VEHICLE_MAX_GAIN_NORM, vehicle_hinf_plant
+        from .study.build import design_gain
 
-        # the vehicle plant measures (tire deflection, body velocity) per device, in device order
-        structure = GainStructure.block_diagonal([(1, 2)] * model.n_devices) if gain == "decentralised" else None
-        d = synthesize_sof_hinf(LTIPlant(**vehicle_hinf_plant(model)), seed=seed, structure=structure,
-                                max_gain_norm=VEHICLE_MAX_GAIN_NORM)
-        return (d.K if gain != "lmi" else d.lmi_K).ravel().tolist()
+        return np.ravel(design_gain(model, gain, seed=seed).K).tolist()
     vals = FLOATS.convert(gain, None, None)
     if len(vals) != 2:
         raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2 for "
@@ -717,7 +694,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
             raise click.UsageError("--right-road needs a full car (two tracks)")
         right = road_from_csv(right_road, dt=rd.dt, speed=speed, duration=float(rd.time_s[-1]))
     elif model.type == "full" and road_kind == "random":
-        g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
+        g = iso8608_gq(road_class) if road_class else (wang2021.RANDOM_ROAD["gq"] if gq is None else gq)
         rd, right = random_road_pair(g, speed, float(rd.time_s[-1]), rd.dt, seed, tracks, track_width=track_width(model))
     used = {strategy, *(per_device or {}).values()}
     K = _vehicle_gain(gain, seed, model) if used & {"hinf", "active"} else None
@@ -916,7 +893,7 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
     if not names:
         raise click.BadParameter(f"{strategies!r} names no strategy; give a comma-separated list or 'all'",
                                  param_hint="--strategies")
-    g = iso8608_gq(road_class) if road_class else (64e-6 if gq is None else gq)
+    g = iso8608_gq(road_class) if road_class else (wang2021.RANDOM_ROAD["gq"] if gq is None else gq)
     if vehicle == "quarter":
         if seat is not None:
             raise click.UsageError("--seat needs a half or full car (--vehicle)")

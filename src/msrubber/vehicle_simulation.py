@@ -22,7 +22,7 @@ from .control.strategies import ALL_STRATEGIES, GROUNDHOOK_C, HYBRID_ALPHA, SKYH
 from .exceptions import ConvergenceError, InputError, ParameterError
 from .inverse.solver import InverseOptions, _method_code
 from .materials.model import MSRubber
-from .parameter_sets import DEFAULT_MAXWELL, get_parameter_set
+from .parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from .roads import RoadProfile
 from .simulation import IntegratorOptions
 from .vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
@@ -61,7 +61,7 @@ def track_width(model: VehicleModel) -> float:
     return float(abs(model.body_rows[0, col] - model.body_rows[1, col]))
 
 #: Wang et al. (2021), Sec. 3.2: the published gain on (tire deflection, body velocity) [N/m, N s/m]
-PAPER_K = (8945.9, 2952.2)
+PAPER_K = wang2021.HINF_K
 CORNER_SIGNALS = ("suspension_deflection", "tire_deflection", "dynamic_tire_load")
 SENSORS = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
 
@@ -378,7 +378,7 @@ class VehicleSimulation:
         """``(code, constant field, measured outputs, G)`` of one strategy at every corner (G: m x ny)."""
         opts = self.inverse_options
         if s in ("passive-on", "passive-off"):
-            return VehicleLaw.CONSTANT_FIELD, (opts.B_upper if s == "passive-on" else 0.0), (), np.zeros((m, 0))
+            return VehicleLaw.CONSTANT_FIELD, (opts.B_upper if s == "passive-on" else opts.B_lower), (), np.zeros((m, 0))
         if s == "skyhook":
             return VehicleLaw.SKYHOOK_ON_OFF, 0.0, (), np.zeros((m, 0))
         meas = ("tire-deflection", "body-velocity")

@@ -125,6 +125,26 @@ class HinfDesign:
         return (f"gamma = {self.gamma:.6g} (certified), LMI bound {self.lmi_gamma:.6g} after {self.iterations} "
                 f"iterations, K = {np.array2string(self.K, precision=6)}")
 
+    def to_dict(self) -> dict:
+        """The ``hinf --json`` object of the design (a one-row gain as a flat list; a number that does not
+        exist, such as the bound of an LMI stage that could not be solved reliably, as None)."""
+        def gain(K):
+            return K.ravel().tolist() if K.shape[0] == 1 else K.tolist()
+
+        def finite(v):
+            return float(v) if np.isfinite(v) else None
+
+        return {"gamma": self.gamma, "K": gain(self.K), "stable": self.stable, "lmi_gamma": finite(self.lmi_gamma),
+                "iterations": self.iterations, "lmi_exact_gamma": finite(self.lmi_exact_gamma),
+                "lmi_K": gain(self.lmi_K), "initial_gamma": self.initial_gamma, "refined": self.refined,
+                "gamma_log": list(self.gamma_log),
+                # None when the peak is the feedthrough, at infinite frequency
+                "peak_frequency_rad_s": finite(self.peak_frequency), "compute_time_s": self.compute_time_s,
+                "solver": self.solver, "notes": list(self.notes), "gammas": list(self.gammas),
+                "full_order_gamma": self.full_order_gamma,
+                "structure": None if self.structure is None else self.structure.to_dict(),
+                "evaluations": self.evaluations}
+
 
 # ----------------------------------------------------------------------------------- scaling
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..parameter_sets.wang2021 import FIELD_RANGE_T, HINF_K, HINF_MEASURE
 from ..vehicle.quarter_car import MEASUREMENTS
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
@@ -47,7 +48,7 @@ class Strategy:
 
 @dataclass(frozen=True)
 class ConstantField(Strategy):
-    """Passive MS rubber at a fixed field: passive-on (B_upper) or passive-off (0 T)."""
+    """Passive MS rubber at a fixed field: passive-on (B_upper) or passive-off (B_lower, 0 T in the paper)."""
 
     field_T: float
     name: str = "passive"
@@ -118,16 +119,18 @@ class ActiveForce(Strategy):
 PAPER_STRATEGIES = ("passive-on", "passive-off", "skyhook", "hinf", "active")
 
 
-def paper_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "body-velocity"), B_upper: float = 0.83,
-                   force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0) -> Strategy:
+def paper_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
+                   force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0,
+                   B_lower: float = FIELD_RANGE_T[0]) -> Strategy:
     """One of the paper's five strategies by name (``K`` is used by ``hinf`` and ``active``).
 
-    The default K is the published gain of Sec. 3.2 (alpha = 4, beta = 10).
+    The default K is the published gain of Sec. 3.2 (alpha = 4, beta = 10). ``passive-on`` holds
+    ``B_upper`` [T], ``passive-off`` the device's lowest field ``B_lower`` [T] (0 T in the paper; docs S6).
     """
     if name == "passive-on":
         return ConstantField(B_upper, name="passive-on")
     if name == "passive-off":
-        return ConstantField(0.0, name="passive-off")
+        return ConstantField(float(B_lower), name="passive-off")
     if name == "skyhook":
         return SkyhookOnOff(B_upper, name="skyhook")
     if name == "hinf":
@@ -147,10 +150,10 @@ GROUNDHOOK_C = 1500.0
 HYBRID_ALPHA = 0.5
 
 
-def make_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "body-velocity"), B_upper: float = 0.83,
+def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
                   force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0,
                   c_sky: float = SKYHOOK_C, c_ground: float = GROUNDHOOK_C, hybrid_alpha: float = HYBRID_ALPHA,
-                  lqr_gain=None) -> Strategy:
+                  lqr_gain=None, B_lower: float = FIELD_RANGE_T[0]) -> Strategy:
     """Any strategy of :data:`ALL_STRATEGIES` by name.
 
     The new laws are desired forces that the inverse model turns into a field, like the H-infinity one
@@ -163,7 +166,7 @@ def make_strategy(name: str, K=(8945.9, 2952.2), measure=("tire-deflection", "bo
     """
     if name in PAPER_STRATEGIES:
         return paper_strategy(name, K=K, measure=measure, B_upper=B_upper, force_mode=force_mode, k_lin=k_lin,
-                              active_stiffness=active_stiffness)
+                              active_stiffness=active_stiffness, B_lower=B_lower)
     if name == "skyhook-continuous":
         return SemiActiveForce((c_sky,), ("body-velocity",), force_mode, k_lin, name=name)
     if name == "groundhook":

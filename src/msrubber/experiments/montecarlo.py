@@ -19,24 +19,24 @@ import numpy as np
 from scipy import stats
 
 from .._io import atomic_write_text, ensure_dir
-from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES, make_strategy
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..exceptions import InputError, LimitError
 from ..limits import (
     MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed,
 )
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
-from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
-from ..simulation import METRICS, Simulation
+from ..simulation import METRICS
 from ..vehicle import MSRubberDevice
-from ..vehicle.device import EQ30_MODULUS
+from ..vehicle.actuator import FieldActuator
 from .execution import run_tasks, task_seed
 
 __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
            "run_sweep", "SweepResult"]
 
-PAPER_K = (8945.9, 2952.2)
+PAPER_K = wang2021.HINF_K
 
 
 @dataclass(frozen=True)
@@ -51,19 +51,24 @@ class MonteCarloConfig:
     hash covers the file's content). For a vehicle, ``K`` is two gains used at every corner or a full
     (devices x 2 devices) gain; ``tracks`` chooses the full car's right-hand track
     (:func:`~msrubber.roads.random_road_pair`) and ``seat`` the seat point (x, y) [m].
+
+    ``B_lower`` is the device's lowest field [T] (passive-off's), ``measure`` the quarter car's
+    measured outputs of ``K``, ``resistance`` [ohm] and ``tesla_per_ampere`` [T/A] the coil model. Fields
+    at their defaults are left out of :meth:`to_dict` (and of the job's hash), so that a job folder of an
+    earlier version resumes.
     """
 
     strategies: tuple = PAPER_STRATEGIES
     realizations: int = 200
     speed_kmh: float = 60.0
-    gq: float = 64e-6
+    gq: float = wang2021.RANDOM_ROAD["gq"]
     duration: float = 5.0
     dt: float = 1e-3
     seed: int = 0
     K: tuple = PAPER_K
     force_mode: str = "linear+u"
     inverse_method: str = "robust"
-    B_upper: float = 0.83
+    B_upper: float = wang2021.FIELD_RANGE_T[1]
     layers: int = 10
     parallel_stiffness: float = 2100.0
     tau_B: float = 0.0
@@ -74,6 +79,10 @@ class MonteCarloConfig:
     seat: tuple = (0.0, 0.0)
     params: dict = field(default_factory=lambda: {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
                                                   if k not in ("source", "calibration")})
+    B_lower: float = wang2021.FIELD_RANGE_T[0]
+    measure: tuple = wang2021.HINF_MEASURE
+    resistance: float = 4.0
+    tesla_per_ampere: float = 0.25
 
     def __post_init__(self):
         if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations:
@@ -106,6 +115,12 @@ class MonteCarloConfig:
         check_quantity("speed-kmh", self.speed_kmh, "km/h", high=MAX_SPEED_KMH)
         check_quantity("gq", self.gq, "m^3", high=1.0)
         check_quantity("b-upper", self.B_upper, "T", high=MAX_FIELD_T)
+        check_quantity("b-lower", self.B_lower, "T", low=0.0)
+        if not self.B_lower < self.B_upper:
+            raise InputError(f"field range [{self.B_lower!r}, {self.B_upper!r}] T: the lower bound must be below the upper")
+        object.__setattr__(self, "measure", tuple(self.measure))
+        FieldActuator(tau_B=self.tau_B, slew_rate=self.slew_rate, resistance=self.resistance,
+                      tesla_per_ampere=self.tesla_per_ampere)  # validates
         check_quantity("slew-rate", self.slew_rate, "T/s", low=0.0)
         steps = check_record(self.duration, self.dt)
         check_job(int(self.realizations) * len(self.strategies), steps, realizations=int(self.realizations))
@@ -116,6 +131,10 @@ class MonteCarloConfig:
         except (TypeError, ValueError):
             K = np.array([np.nan])
         m = 1 if model is None else model.n_devices
+        if model is not None and self.measure != wang2021.HINF_MEASURE:
+            raise InputError(f"measure = {self.measure!r}: a vehicle's gain is on (tire-deflection, body-velocity)")
+        if model is None and K.size == len(self.measure) != 2 and np.all(np.isfinite(K)):
+            return
         if model is not None and m > 1 and K.size == 2 * m * m:  # a designed gain, flattened
             K = K.reshape(m, 2 * m)
             object.__setattr__(self, "K", tuple(map(tuple, K.tolist())))
@@ -171,6 +190,13 @@ class MonteCarloConfig:
                 del d[k]
         else:
             d["seat"] = list(self.seat)
+        defaults = {"B_lower": wang2021.FIELD_RANGE_T[0], "measure": wang2021.HINF_MEASURE, "resistance": 4.0,
+                    "tesla_per_ampere": 0.25}
+        for k, v in defaults.items():
+            if getattr(self, k) == v:
+                del d[k]
+        if "measure" in d:
+            d["measure"] = list(self.measure)
         return d
 
 
@@ -186,35 +212,24 @@ def default_lqr_gain():
 @functools.lru_cache(maxsize=16)
 def _prepared(cfg_json: str) -> tuple:
     """The simulations of a job, one per strategy, built once per process (the road changes per task)."""
-    from ..inverse import InverseOptions
-    from ..vehicle.actuator import FieldActuator
+    from ..study.build import ControlSetup, build_simulation
 
     cfg = json.loads(cfg_json)
     material = MSRubber(MSRubberParameters.from_dict(cfg["params"]))
     device = MSRubberDevice(layers=int(cfg["layers"]), parallel_stiffness=cfg["parallel_stiffness"])
-    opts = InverseOptions(B_upper=cfg["B_upper"])
-    actuator = FieldActuator(tau_B=cfg.get("tau_B", 0.0), slew_rate=cfg.get("slew_rate", 0.0))
-    sims = []
+    actuator = FieldActuator(tau_B=cfg.get("tau_B", 0.0), slew_rate=cfg.get("slew_rate", 0.0),
+                             resistance=cfg.get("resistance", 4.0), tesla_per_ampere=cfg.get("tesla_per_ampere", 0.25))
+    vehicle = "quarter"
     if "vehicle" in cfg:
         from ..vehicle.model import load_vehicle
-        from ..vehicle_simulation import VehicleSimulation
 
-        model = load_vehicle(cfg["vehicle"])
-        for s in cfg["strategies"]:
-            sims.append((s, VehicleSimulation(model, s, None, speed=cfg["speed_kmh"] / 3.6, material=material,
-                                              gain=cfg["K"] if s in ("hinf", "active") else None,
-                                              lqr_gain=cfg.get("lqr_K") if s == "lqr" else None,
-                                              force_mode=cfg["force_mode"], inverse_method=cfg["inverse_method"],
-                                              inverse_options=opts, actuator=actuator, seat=tuple(cfg["seat"]))))
-        return tuple(sims)
-    for s in cfg["strategies"]:
-        strat = make_strategy(s, K=tuple(cfg["K"]), B_upper=cfg["B_upper"], force_mode=cfg["force_mode"],
-                              k_lin=device.linear_stiffness(EQ30_MODULUS),
-                              active_stiffness=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS),
-                              lqr_gain=cfg.get("lqr_K"))
-        sims.append((s, Simulation(strat, None, material=material, device=device, inverse_method=cfg["inverse_method"],
-                                   inverse_options=opts, actuator=actuator)))
-    return tuple(sims)
+        vehicle = load_vehicle(cfg["vehicle"])
+    setup = ControlSetup(K=cfg["K"], lqr_K=cfg.get("lqr_K"), field_range_T=(cfg.get("B_lower", 0.0), cfg["B_upper"]),
+                         force_mode=cfg["force_mode"], inverse_method=cfg["inverse_method"],
+                         measure=tuple(cfg.get("measure", wang2021.HINF_MEASURE)), actuator=actuator,
+                         seat=tuple(cfg.get("seat", (0.0, 0.0))))
+    return tuple((s, build_simulation(s, None, material=material, vehicle=vehicle, setup=setup,
+                                      speed=cfg["speed_kmh"] / 3.6, device=device)) for s in cfg["strategies"])
 
 
 def _simulate_realisation(cfg: dict, key: tuple, timings: dict | None = None) -> dict:

@@ -46,3 +46,24 @@ round3 = round2.with_values(
 
 #: relative errors quoted by the paper [%] (definition not given in the paper)
 RELATIVE_ERROR_PERCENT = {"round2": 2.769, "round3": 8.707}
+
+# --------------------------------------------------------------------- the paper's vehicle study
+# One place for the scenario of Secs. 3-4 (the quarter car itself is
+# msrubber.vehicle.quarter_car.WANG2021_QUARTER_CAR, its device msrubber.vehicle.device).
+
+#: H-infinity weights of Sec. 3.2 on the suspension and tire deflections in z [-]
+HINF_ALPHA = 4.0
+HINF_BETA = 10.0
+#: the measured outputs of the published gain (Sec. 3.2's text; docs/interpretations.md H1)
+HINF_MEASURE = ("tire-deflection", "body-velocity")
+#: the published static gain K [N/m, N s/m] and its bound gamma (Sec. 3.2)
+HINF_K = (8945.9, 2952.2)
+HINF_GAMMA = 8.441
+#: the field range [T] of the rheometer data (Sec. 2.1) and of the inverse model (Sec. 3.1)
+FIELD_RANGE_T = (0.0, 0.83)
+#: the bump of Eq. (48): height [m], length [m], at 90 km/h (25 m/s) for 5 s (Sec. 4.2)
+BUMP = {"height": 0.04, "length": 5.0, "speed_kmh": 90.0, "duration": 5.0}
+#: the random road of Eq. (49): Gq(n0) [m^3] at n0 = 0.1 1/m, 60 km/h, 5 s (Sec. 4.3)
+RANDOM_ROAD = {"gq": 64e-6, "speed_kmh": 60.0, "duration": 5.0}
+#: the time step of the simulations [s] (Sec. 4.1)
+TIME_STEP = 1e-3

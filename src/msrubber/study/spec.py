@@ -1,0 +1,552 @@
+"""Study files: one TOML file that describes a whole study (material, vehicle, control, roads).
+
+:func:`load_study` reads a file with the standard library's :mod:`tomllib`, checks every key and
+returns a :class:`Study`, whose fields are plain, validated, SI values with every default filled in.
+A wrong key or value raises :class:`StudyError` naming the key and its line::
+
+    study.toml: roads[1].speed_kmh = -60 (line 27): must be > 0
+
+The keys, their defaults and units are those of the template (``msrubber study init``;
+:func:`study_template`). Paths are relative to the study file.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import re
+import tomllib
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from .._io import read_text
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
+from ..control.strategies import MEASUREMENT_ROWS
+from ..exceptions import InputError
+from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
+from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
+
+__all__ = ["Study", "RoadSpec", "StudyError", "load_study", "parse_study", "study_template", "paper_study_text",
+           "ROAD_KINDS", "GAINS"]
+
+ROAD_KINDS = ("bump", "random", "file")
+#: the gain of the hinf and active strategies: a design for the study's plant, or a given one
+GAINS = ("design", "decentralised", "lmi", "paper")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+
+
+class StudyError(InputError):
+    """A study file's key has a wrong value; ``key`` and ``line`` (1-based, or None) locate it."""
+
+    def __init__(self, message: str, key: str | None = None, line: int | None = None):
+        super().__init__(message)
+        self.key = key
+        self.line = line
+
+
+# ------------------------------------------------------------------------------------- line numbers
+def _strip_comment(line: str) -> str:
+    """``line`` without a trailing ``#`` comment (a ``#`` inside a quoted string is kept)."""
+    quote = None
+    for i, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            return line[:i]
+    return line
+
+
+def _key_lines(text: str) -> dict[str, int]:
+    """Line number (1-based) of every key path of a TOML text, e.g. ``roads[1].speed_kmh`` -> 27.
+
+    tomllib reports no positions for valid documents, so this reads the keys' positions from the text:
+    table headers, arrays of tables, ``key = value`` and the keys of one-line inline tables. A key it
+    cannot place is reported without a line.
+    """
+    lines: dict[str, int] = {}
+    table: list[str] = []
+    counts: dict[str, int] = {}
+    key_re = re.compile(r"^\s*([A-Za-z0-9_\-\".' ]+?)\s*=")
+    for no, raw in enumerate(text.splitlines(), start=1):
+        line = _strip_comment(raw).strip()
+        if not line:
+            continue
+        if line.startswith("[["):
+            name = line.strip("[] ").strip()
+            counts[name] = counts.get(name, -1) + 1
+            table = [f"{name}[{counts[name]}]"]
+            lines.setdefault(table[0], no)
+            continue
+        if line.startswith("["):
+            name = line.strip("[] ").strip()
+            parts = name.split(".")
+            # a sub-table of the last element of an array of tables ([roads.fit] after [[roads]])
+            if parts[0] in counts:
+                parts[0] = f"{parts[0]}[{counts[parts[0]]}]"
+            table = parts
+            lines.setdefault(".".join(table), no)
+            continue
+        m = key_re.match(line)
+        if not m:
+            continue
+        key = ".".join(table + [k.strip().strip("\"'") for k in m.group(1).split(".")])
+        lines.setdefault(key, no)
+        rest = line[m.end():].strip()
+        if rest.startswith("{"):  # an inline table on one line: its keys share the line
+            for inner in re.finditer(r"([A-Za-z0-9_\-]+)\s*=", rest):
+                lines.setdefault(f"{key}.{inner.group(1)}", no)
+    return lines
+
+
+# ------------------------------------------------------------------------------------- reading
+def _show(value) -> str:
+    """A value as the file would spell it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}" if math.isfinite(value) else str(value)
+    if isinstance(value, (str, list, dict)):
+        try:
+            return json.dumps(value)
+        except (TypeError, ValueError):
+            return repr(value)
+    return repr(value)
+
+
+class _Section:
+    """A table of the study file at ``path``; takes its keys one by one and refuses the rest."""
+
+    def __init__(self, data, path: str, lines: dict[str, int], origin: str):
+        self.path, self.lines, self.origin = path, lines, origin
+        if not isinstance(data, dict):
+            self.fail(None, data, "must be a table")
+        self.data = data
+        self.taken: set[str] = set()
+
+    def key(self, name: str | None) -> str:
+        if name is None:
+            return self.path
+        return f"{self.path}.{name}" if self.path else name
+
+    def line_of(self, key: str) -> int | None:
+        while key:
+            if key in self.lines:
+                return self.lines[key]
+            key = key.rpartition(".")[0]  # an entry of an array: the array's line
+        return None
+
+    def fail(self, name: str | None, value, why: str):
+        key = self.key(name)
+        line = self.line_of(key)
+        where = "" if line is None else f" (line {line})"
+        raise StudyError(f"{self.origin}: {key} = {_show(value)}{where}: {why}", key=key, line=line)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default=None):
+        self.taken.add(name)
+        return self.data.get(name, default)
+
+    def number(self, name, default, *, low=None, high=None, low_open=False, unit="", integer=False):
+        if name not in self.data:
+            self.taken.add(name)
+            return default
+        v = self.raw(name)
+        kind = "an integer" if integer else "a number"
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
+            self.fail(name, v, f"must be {kind}" + (f" [{unit}]" if unit else ""))
+        if not math.isfinite(v):
+            self.fail(name, v, "must be finite")
+        u = f" {unit}" if unit else ""
+        if low is not None and (v <= low if low_open else v < low):
+            self.fail(name, v, f"must be {'>' if low_open else '>='} {low:g}{u}")
+        if high is not None and v > high:
+            self.fail(name, v, f"must be <= {high:g}{u}")
+        return int(v) if integer else float(v)
+
+    def text(self, name, default, choices=None):
+        if name not in self.data:
+            self.taken.add(name)
+            return default
+        v = self.raw(name)
+        if not isinstance(v, str):
+            self.fail(name, v, "must be a string" + (f": one of {', '.join(choices)}" if choices else ""))
+        if choices is not None and v not in choices:
+            close = difflib.get_close_matches(v, choices, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            self.fail(name, v, f"choose one of {', '.join(choices)}{hint}")
+        return v
+
+    def flag(self, name, default):
+        if name not in self.data:
+            self.taken.add(name)
+            return default
+        v = self.raw(name)
+        if not isinstance(v, bool):
+            self.fail(name, v, "must be true or false")
+        return v
+
+    def path_value(self, name, base: Path, default=None):
+        if name not in self.data:
+            self.taken.add(name)
+            return default
+        v = self.raw(name)
+        if not isinstance(v, str) or not v.strip():
+            self.fail(name, v, "must be a file path (relative to the study file)")
+        p = Path(v).expanduser()
+        p = p if p.is_absolute() else base / p
+        if not p.is_file():
+            self.fail(name, v, f"no such file ({p})")
+        return str(p)
+
+    def sub(self, name: str, default=None) -> _Section:
+        v = self.raw(name, {} if default is None else default)
+        return _Section(v, self.key(name), self.lines, self.origin)
+
+    def done(self) -> None:
+        """Refuse the keys that nobody took (a typo must not be silently ignored)."""
+        for k in self.data:
+            if k not in self.taken:
+                close = difflib.get_close_matches(k, sorted(self.taken), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                where = f"[{self.path}]" if self.path else "the top level"
+                self.fail(k, self.data[k], f"unknown key in {where}{hint}; known: {', '.join(sorted(self.taken))}")
+
+
+# ------------------------------------------------------------------------------------- the study
+@dataclass(frozen=True)
+class RoadSpec:
+    """One road of a study. Lengths [m], speed [km/h], durations [s], Gq(n0) [m^3].
+
+    ``kind`` is ``bump`` (Eq. 48: ``height``, ``length``), ``random`` (Eq. 49: ``gq``, over
+    ``realizations`` road realisations from ``seed``; ``tracks`` for a full car) or ``file`` (a profile
+    CSV ``file``; ``right_file`` for a full car's right-hand track).
+    """
+
+    name: str
+    kind: str
+    speed_kmh: float | None
+    duration: float | None
+    dt: float
+    height: float = wang2021.BUMP["height"]
+    length: float = wang2021.BUMP["length"]
+    gq: float = wang2021.RANDOM_ROAD["gq"]
+    road_class: str | None = None
+    realizations: int = 1
+    seed: int = 0
+    tracks: str = "correlated"
+    file: str | None = None
+    right_file: str | None = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study. Every field is filled in (the defaults of the template); SI units except
+    speeds [km/h]. ``origin`` is the study file (or ``"<string>"``), ``text`` its content as read."""
+
+    name: str
+    seed: int
+    material_params: str | None
+    material_data: str | None
+    fit: dict
+    vehicle: str
+    seat: tuple
+    tracks: str
+    strategies: tuple
+    gain: object
+    alpha: float
+    beta: float
+    measure: tuple
+    hinf_seed: int
+    field_range_T: tuple
+    force_mode: str
+    inverse_method: str
+    actuator: dict
+    dt: float
+    roads: tuple
+    origin: str = "<string>"
+    text: str = ""
+    description: str = ""
+    lines: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def builtin_quarter(self) -> bool:
+        """Whether the vehicle is the paper's quarter car (the 2-DOF fast path and the paper's plant)."""
+        return self.vehicle == "quarter"
+
+    def road(self, name: str) -> RoadSpec:
+        for r in self.roads:
+            if r.name == name:
+                return r
+        raise InputError(f"no road named {name!r} in {self.origin}; roads: {', '.join(r.name for r in self.roads)}")
+
+    def to_dict(self) -> dict:
+        """The study as plain data (every default filled in; paths resolved)."""
+        d = asdict(self)
+        for k in ("text", "lines", "origin"):
+            d.pop(k)
+        d["roads"] = [r.to_dict() for r in self.roads]
+        return d
+
+
+def _material(sec: _Section, base: Path, seed: int):
+    has_params, has_data = sec.has("params"), sec.has("data")
+    if has_params and has_data:
+        sec.fail("data", sec.data["data"], "give either material.params or material.data, not both")
+    data = sec.path_value("data", base)
+    params = None
+    if data is None:
+        params = sec.raw("params", DEFAULT_MAXWELL)
+        if not isinstance(params, str) or not params.strip():
+            sec.fail("params", params, f"must be a parameter-set name ({', '.join(available_parameter_sets())}) "
+                                       "or a parameters JSON file")
+        if params not in available_parameter_sets():
+            p = Path(params).expanduser()
+            p = p if p.is_absolute() else base / p
+            if not p.is_file():
+                sec.fail("params", params, f"neither a parameter-set name ({', '.join(available_parameter_sets())}) "
+                                           f"nor a file ({p})")
+            params = str(p)
+    fit = sec.sub("fit")
+    if data is None and fit.data:
+        fit.fail(None, fit.data, "material.fit needs material.data (the rheometer data to fit)")
+    n = fit.raw("n_maxwell", 3)
+    if n != "auto" and (isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 5):
+        fit.fail("n_maxwell", n, "must be an integer in [1, 5] or \"auto\"")
+    opts = {"n_maxwell": n,
+            "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
+            "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True),
+            "weighting": fit.text("weighting", "absolute", ("absolute", "relative")),
+            "joint": fit.flag("joint", True),
+            "staging": fit.text("staging", "refit", ("refit", "paper"))}
+    fit.done()
+    sec.done()
+    return params, data, opts
+
+
+def _pair(sec: _Section, name: str, default, unit: str, low=None, high=None):
+    if name not in sec.data:
+        sec.taken.add(name)
+        return tuple(default)
+    v = sec.raw(name)
+    if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                          and math.isfinite(x) for x in v)):
+        sec.fail(name, v, f"must be two numbers [{unit}]")
+    lo, hi = float(v[0]), float(v[1])
+    if low is not None and lo < low:
+        sec.fail(name, v, f"the first value must be >= {low:g} {unit}")
+    if high is not None and hi > high:
+        sec.fail(name, v, f"the second value must be <= {high:g} {unit} (the physical limit)")
+    return lo, hi
+
+
+def _control(sec: _Section, builtin_quarter: bool, seed: int):
+    strategies = sec.raw("strategies", list(PAPER_STRATEGIES))
+    if not (isinstance(strategies, list) and strategies and all(isinstance(s, str) for s in strategies)):
+        sec.fail("strategies", strategies, f"must be a list of strategy names: {', '.join(ALL_STRATEGIES)}")
+    for s in strategies:
+        if s not in ALL_STRATEGIES:
+            close = difflib.get_close_matches(s, ALL_STRATEGIES, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            sec.fail("strategies", strategies, f"unknown strategy {s!r}{hint}; choose from {', '.join(ALL_STRATEGIES)}")
+    dup = [s for s in strategies if strategies.count(s) > 1]
+    if dup:
+        sec.fail("strategies", strategies, f"strategy {dup[0]!r} is named twice")
+    gain = sec.raw("gain", "design")
+    if isinstance(gain, str):
+        if gain not in GAINS:
+            sec.fail("gain", gain, f"choose one of {', '.join(GAINS)}, or give the gain as numbers")
+    elif isinstance(gain, list) and gain and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                 and math.isfinite(x) for x in (gain if not isinstance(gain[0], list)
+                                                                                else sum(gain, []))):
+        gain = [list(map(float, row)) for row in gain] if isinstance(gain[0], list) else [float(x) for x in gain]
+    else:
+        sec.fail("gain", gain, f"choose one of {', '.join(GAINS)}, or give finite numbers (K1, K2) [N/m, N s/m] "
+                               "or a full gain (a list of rows)")
+    hinf = sec.sub("hinf")
+    alpha = hinf.number("alpha", wang2021.HINF_ALPHA, low=0.0, high=1e6)
+    beta = hinf.number("beta", wang2021.HINF_BETA, low=0.0, high=1e6)
+    measure = hinf.raw("measure", list(wang2021.HINF_MEASURE))
+    if not (isinstance(measure, list) and measure and all(isinstance(m, str) and m in MEASUREMENT_ROWS for m in measure)
+            and len(set(measure)) == len(measure)):
+        hinf.fail("measure", measure, f"must be a list of distinct measured outputs: {', '.join(MEASUREMENT_ROWS)}")
+    if tuple(measure) != wang2021.HINF_MEASURE and not builtin_quarter:
+        hinf.fail("measure", measure, "a vehicle's plant measures (tire deflection, body velocity) at every corner; "
+                                      "other measurements need the built-in quarter car")
+    hinf_seed = hinf.number("seed", seed, low=0, high=MAX_SEED, integer=True)
+    hinf.done()
+    if isinstance(gain, list):
+        flat = sum(gain, []) if isinstance(gain[0], list) else gain
+        if builtin_quarter and len(flat) != len(measure):
+            sec.fail("gain", gain, f"the quarter car's gain has one entry per measured output ({len(measure)})")
+    if gain == "paper" and tuple(measure) != wang2021.HINF_MEASURE:
+        sec.fail("gain", gain, "the published gain belongs to the measurements (tire-deflection, body-velocity)")
+    field_range = _pair(sec, "field_range_T", wang2021.FIELD_RANGE_T, "T", low=0.0, high=MAX_FIELD_T)
+    if not field_range[1] > field_range[0]:
+        sec.fail("field_range_T", list(field_range), "must be [lower, upper] with upper > lower [T]")
+    force_mode = sec.text("force_mode", "linear+u", ("linear+u", "u"))
+    inverse = sec.text("inverse_method", "robust", ("robust", "bisection"))
+    sec.done()
+    return (tuple(strategies), gain, alpha, beta, tuple(measure), hinf_seed, field_range, force_mode, inverse)
+
+
+def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tracks: str) -> RoadSpec:
+    name = sec.raw("name")
+    if name is None:
+        sec.fail(None, sec.data, "a road needs a name")
+    if not isinstance(name, str) or not _NAME.match(name):
+        sec.fail("name", name, "must be a name of letters, digits, '_', '.' or '-' (it names output files)")
+    if "kind" not in sec.data:
+        sec.fail(None, sec.data, f"a road needs a kind: {', '.join(ROAD_KINDS)}")
+    kind = sec.text("kind", None, ROAD_KINDS)
+    default = wang2021.BUMP if kind == "bump" else wang2021.RANDOM_ROAD if kind == "random" else {}
+    speed = sec.number("speed_kmh", default.get("speed_kmh"), low=0.0, low_open=True, high=MAX_SPEED_KMH, unit="km/h")
+    duration = sec.number("duration", default.get("duration"), low=0.0, low_open=True, unit="s")
+    step = sec.number("dt", dt, low=0.0, low_open=True, high=1.0, unit="s")
+    kw = {}
+    if kind == "bump":
+        kw["height"] = sec.number("height", wang2021.BUMP["height"], low=0.0, low_open=True, high=1.0, unit="m")
+        kw["length"] = sec.number("length", wang2021.BUMP["length"], low=0.0, low_open=True, high=1e3, unit="m")
+    elif kind == "random":
+        if sec.has("class") and sec.has("gq"):
+            sec.fail("gq", sec.data["gq"], "give either class or gq, not both")
+        if sec.has("class"):
+            from ..roads import iso8608_gq
+
+            c = sec.text("class", None, tuple("ABCDEFGH"))
+            kw["road_class"], kw["gq"] = c, iso8608_gq(c)
+        else:
+            kw["gq"] = sec.number("gq", wang2021.RANDOM_ROAD["gq"], low=0.0, low_open=True, high=1.0, unit="m^3")
+        kw["realizations"] = sec.number("realizations", 1, low=1, high=MAX_REALIZATIONS, integer=True)
+        kw["seed"] = sec.number("seed", seed, low=0, high=MAX_SEED, integer=True)
+        kw["tracks"] = sec.text("tracks", tracks, ("identical", "independent", "correlated"))
+    else:
+        if "file" not in sec.data:
+            sec.fail(None, sec.data, "a road of kind \"file\" needs file = \"profile.csv\" (docs/data-format.md)")
+        kw["file"] = sec.path_value("file", base)
+        kw["right_file"] = sec.path_value("right_file", base)
+        if kw["right_file"] is not None and vehicle_type != "full":
+            sec.fail("right_file", sec.data["right_file"], "a right-hand track needs a full car")
+        if speed is None and vehicle_type in ("half", "full"):
+            sec.fail(None, sec.data, "a road file under a half or full car needs speed_kmh (the rear axle meets "
+                                     "the road wheelbase / speed later)")
+    if duration is not None and kind != "file":
+        where = sec.key("duration")
+        try:
+            check_record(duration, step)
+        except InputError as exc:
+            raise StudyError(f"{sec.origin}: {where} = {_show(duration)} (line {sec.line_of(where)}): {exc}",
+                             key=where, line=sec.line_of(where)) from None
+    sec.done()
+    return RoadSpec(name=name, kind=kind, speed_kmh=speed, duration=duration, dt=step, **kw)
+
+
+def _vehicle_type(spec: str) -> str:
+    if spec in ("quarter", "half", "full"):
+        return spec
+    from ..vehicle.model import load_vehicle
+
+    return load_vehicle(spec).type
+
+
+def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> Study:
+    """A :class:`Study` from TOML text; paths are relative to ``base``.
+
+    Raises
+    ------
+    StudyError
+        For TOML that does not parse, an unknown key, or a value out of its range (naming the key and
+        its line).
+    """
+    base = Path(base)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        raise StudyError(f"{origin}: not valid TOML: {exc}", line=int(m.group(1)) if m else None) from None
+    lines = _key_lines(text)
+    top = _Section(data, "", lines, origin)
+    st = top.sub("study")
+    name = st.text("name", Path(origin).stem if origin != "<string>" else "study")
+    if not _NAME.match(name):
+        st.fail("name", name, "must be a name of letters, digits, '_', '.' or '-' (it names the output folder)")
+    seed = st.number("seed", 0, low=0, high=MAX_SEED, integer=True)
+    description = st.text("description", "")
+    st.done()
+
+    params, mdata, fit = _material(top.sub("material"), base, seed)
+
+    veh = top.sub("vehicle")
+    if veh.has("type") and veh.has("file"):
+        veh.fail("file", veh.data["file"], "give either vehicle.type or vehicle.file, not both")
+    vfile = veh.path_value("file", base)
+    vehicle = vfile if vfile is not None else veh.text("type", "quarter", ("quarter", "half", "full"))
+    try:
+        vtype = _vehicle_type(vehicle)
+    except InputError as exc:
+        veh.fail("file", veh.data.get("file"), str(exc))
+    seat = _pair(veh, "seat", (0.0, 0.0), "m")
+    if any(abs(v) > 10 for v in seat):
+        veh.fail("seat", list(seat), "must lie within 10 m of the centre of mass [m]")
+    if seat != (0.0, 0.0) and vtype == "quarter":
+        veh.fail("seat", list(seat), "a seat point needs a half or full car")
+    tracks = veh.text("tracks", "correlated", ("identical", "independent", "correlated"))
+    veh.done()
+
+    control = _control(top.sub("control"), vehicle == "quarter", seed)
+
+    act = top.sub("actuator")
+    actuator = {"tau_B": act.number("tau_b", 0.0, low=0.0, high=1e3, unit="s"),
+                "slew_rate": act.number("slew_rate", 0.0, low=0.0, high=1e9, unit="T/s"),
+                "resistance": act.number("resistance", 4.0, low=0.0, low_open=True, high=1e6, unit="ohm"),
+                "tesla_per_ampere": act.number("tesla_per_ampere", 0.25, low=0.0, low_open=True, high=1e3,
+                                               unit="T/A")}
+    act.done()
+
+    sim = top.sub("simulation")
+    dt = sim.number("dt", wang2021.TIME_STEP, low=0.0, low_open=True, high=1.0, unit="s")
+    sim.done()
+
+    raw_roads = top.raw("roads", None)
+    if raw_roads is None:
+        top.fail("roads", [], "a study needs at least one [[roads]] table")
+    if not isinstance(raw_roads, list) or not raw_roads:
+        top.fail("roads", raw_roads, "must be one or more [[roads]] tables")
+    roads = []
+    for i, r in enumerate(raw_roads):
+        spec = _road(_Section(r, f"roads[{i}]", lines, origin), base, seed, dt, vtype, tracks)
+        if any(spec.name == o.name for o in roads):
+            _Section(r, f"roads[{i}]", lines, origin).fail("name", spec.name, "another road has this name")
+        roads.append(spec)
+    top.done()
+    return Study(name=name, seed=seed, material_params=params, material_data=mdata, fit=fit, vehicle=vehicle,
+                 seat=seat, tracks=tracks, strategies=control[0], gain=control[1], alpha=control[2], beta=control[3],
+                 measure=control[4], hinf_seed=control[5], field_range_T=control[6], force_mode=control[7],
+                 inverse_method=control[8], actuator=actuator, dt=dt, roads=tuple(roads), origin=origin, text=text,
+                 description=description, lines=lines)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file (see :func:`parse_study`)."""
+    p = Path(path)
+    text = read_text(p, "study file", StudyError)
+    return parse_study(text, origin=str(path), base=p.parent)
+
+
+def study_template() -> str:
+    """The commented template of ``msrubber study init``: every key with its default and unit."""
+    return resources.files("msrubber").joinpath("data/studies/template.toml").read_text(encoding="utf-8")
+
+
+def paper_study_text() -> str:
+    """The paper's study (``msrubber study init --from paper``), shipped as package data."""
+    return resources.files("msrubber").joinpath("data/studies/paper.toml").read_text(encoding="utf-8")
