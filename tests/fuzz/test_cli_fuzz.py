@@ -355,3 +355,49 @@ def test_fuzz_montecarlo_vehicle(opts, vehicle, car, sweep):
     cmd = ["sweep", "--out", "sw"] + [x for p in sweep for x in ("--param", p)] if sweep else ["montecarlo", "--json"]
     run_case([*cmd, "--workers", "1", "--realizations", "2", "--duration", "0.05", "--strategies", "passive-off,skyhook",
               "--vehicle", vehicle, *opts], {"car.json": car})
+
+
+# ----------------------------------------------------------------------------------- study files
+STUDY_VALUES = st.sampled_from(['-60', '0', 'nan', 'inf', '"x"', '""', '[]', '[1, 2, 3]', 'true', '{}', '1e400',
+                                '"wang2021-round3"', '"nope.csv"', '[0.5, 0.1]', '["hinf", "hinf"]', '2.5',
+                                '"C"', '"random"', '{ alpha = -1 }', '99999999999999999999', '"data.csv"'])
+
+
+@st.composite
+def study_texts(draw):
+    """The template with some values replaced, lines removed or garbage added (TOML or not)."""
+    from msrubber.study import study_template
+
+    lines = study_template().splitlines()
+    keyed = [i for i, ln in enumerate(lines) if "=" in ln and not ln.lstrip().startswith("#")]
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.sampled_from(keyed))
+        action = draw(st.integers(0, 9))
+        key = lines[i].split("=", 1)[0]
+        if action < 7:
+            lines[i] = f"{key}= {draw(STUDY_VALUES)}"
+        elif action < 9:
+            lines[i] = ""
+        else:
+            lines[i] = draw(st.sampled_from(["[[roads]]", "[study", "x = = 1", "\x00", "roads = 3", "[control]"]))
+    return "\n".join(lines).encode()
+
+
+@settings(max_examples=120, **SETTINGS)
+@given(text=study_texts(), flags=st.lists(st.sampled_from(["--json"]), max_size=1))
+def test_fuzz_study_check(text, flags):
+    data = b"strain_amplitude,field_T,frequency_Hz,modulus_Pa,loss_factor\n0.01,0,1,1e5,0.1\n"
+    run_case(["study", "check", "s.toml", *flags], {"s.toml": text, "data.csv": data})
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(text=study_texts())
+def test_fuzz_study_run_refuses_before_work(text):
+    # the template's roads are long; a case that passes the check is skipped (check_promises still holds)
+    from msrubber.study import StudyError, parse_study
+
+    try:
+        parse_study(text.decode("utf-8", "replace"), "s.toml")
+    except StudyError:
+        code = run_case(["study", "run", "s.toml", "--out", "o", "-q"], {"s.toml": text})
+        assert code == 2

@@ -23,7 +23,7 @@ from ..identification import (IdentifiabilityWarning, fit_msrubber_least_squares
                               synthesize_modulus_data)
 from ..materials import MSRubber
 from ..parameter_sets import get_parameter_set
-from ..roads import bump_road, random_road
+from ..study.build import paper_bump, paper_random_road
 from ..simulation import METRICS, IntegratorOptions, Simulation
 from ..vehicle import hinf_plant_matrices
 from . import reference as ref
@@ -89,8 +89,7 @@ def hypothesis_runs(results: dict, K, design_K, seed: int, force_mode: str, inve
     report's own runs (their RMS window is the last hypothesis)."""
     material = MSRubber(get_parameter_set("wang2021-round3"))
     exact_off = MSRubber(get_parameter_set("wang2021-round3"), maxwell_update="paper")
-    roads = {"bump": bump_road(0.04, 5.0, 25.0, duration=5.0, dt=1e-3),
-             "random": random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=seed)}
+    roads = {"bump": paper_bump(), "random": paper_random_road(seed)}
     out: dict = {}
 
     def run(name, road_name, road, strategy, **kw):
@@ -102,7 +101,7 @@ def hypothesis_runs(results: dict, K, design_K, seed: int, force_mode: str, inve
         return res
 
     for L in BUMP_LENGTHS:
-        road = bump_road(0.04, 5.0, 25.0, duration=L, dt=1e-3)
+        road = paper_bump(duration=L)
         for s in PAPER_STRATEGIES:
             run(f"bump record {L:g} s", "bump", road, s)
     for rname, road in roads.items():

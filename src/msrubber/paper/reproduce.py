@@ -15,7 +15,7 @@ import json
 import re
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Callable
@@ -25,14 +25,14 @@ import numpy as np
 from .. import __version__
 from .._io import atomic_write_text, ensure_dir
 from ..control import LTIPlant, closed_loop_frequency_response, closed_loop_hinf_norm, synthesize_sof_hinf
-from ..control.strategies import PAPER_STRATEGIES, paper_strategy
+from ..control.strategies import PAPER_STRATEGIES
 from ..exceptions import InputError
 from ..identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv, shipped_data_path
 from ..inverse import inverse_check
 from ..materials import MSRubber
-from ..parameter_sets import get_parameter_set
-from ..roads import bump_road, random_road
-from ..simulation import METRICS, Simulation
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
+from ..simulation import METRICS
+from ..study.build import ControlSetup, build_road, lqr_gain_for, paper_bump, paper_random_road, run_strategies
 from ..vehicle import hinf_plant_matrices
 from . import reference as ref
 from .checks import TOL, claim_rows, deviation_rows, hypothesis_runs, parameter_rows, staging_evidence
@@ -56,29 +56,28 @@ class Reproduction:
     options: dict = field(default_factory=dict)
 
 
+def _paper_material() -> MSRubber:
+    return MSRubber(get_parameter_set(DEFAULT_MAXWELL))
+
+
 def simulate_paper_cases(K, bump_duration=5.0, random_seed=0, force_mode="linear+u", inverse_method="robust"):
-    """The ten simulations: ``{"bump": {strategy: result}, "random": {...}}``."""
-    material = MSRubber(get_parameter_set("wang2021-round3"))
-    roads = {"bump": bump_road(0.04, 5.0, 25.0, duration=bump_duration, dt=1e-3),
-             "random": random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=random_seed)}
-    out = {}
-    for rname, road in roads.items():
-        out[rname] = {}
-        for s in PAPER_STRATEGIES:
-            strat = paper_strategy(s, K=K, force_mode=force_mode)
-            out[rname][s] = Simulation(strat, road, material=material, inverse_method=inverse_method).run()
-    return out
+    """The ten simulations: ``{"bump": {strategy: result}, "random": {...}}`` (the paper's study,
+    ``msrubber study init --from paper``, through the same builder)."""
+    setup = ControlSetup(K=tuple(np.ravel(K)), force_mode=force_mode, inverse_method=inverse_method)
+    roads = {"bump": paper_bump(duration=bump_duration), "random": paper_random_road(random_seed)}
+    material = _paper_material()
+    return {rname: run_strategies(PAPER_STRATEGIES, road, material=material, setup=setup)
+            for rname, road in roads.items()}
 
 
 def _spread(K, seeds, force_mode, inverse_method):
     """Random-road RMS over several seeds: {strategy: {metric: (mean, std, min, max)}}."""
-    material = MSRubber(get_parameter_set("wang2021-round3"))
+    material = _paper_material()
+    setup = ControlSetup(K=tuple(np.ravel(K)), force_mode=force_mode, inverse_method=inverse_method)
     vals = {s: {m: [] for m in METRICS} for s in PAPER_STRATEGIES}
     for seed in seeds:
-        road = random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=int(seed))
-        for s in PAPER_STRATEGIES:
-            r = Simulation(paper_strategy(s, K=K, force_mode=force_mode), road, material=material,
-                           inverse_method=inverse_method).run()
+        runs = run_strategies(PAPER_STRATEGIES, paper_random_road(int(seed)), material=material, setup=setup)
+        for s, r in runs.items():
             for m in METRICS:
                 vals[s][m].append(r.rms[m])
     return {s: {m: (float(np.mean(v)), float(np.std(v, ddof=1)), float(np.min(v)), float(np.max(v)))
@@ -162,28 +161,24 @@ def _beyond(K, seed, force_mode, inverse_method, mc_realizations):
     Monte Carlo ranking of all strategies on the random road."""
     import os
 
-    from ..control.strategies import ALL_STRATEGIES, make_strategy
+    from ..control.strategies import ALL_STRATEGIES
     from ..experiments import MonteCarloConfig, run_montecarlo
-    from ..experiments.montecarlo import default_lqr_gain
     from ..vehicle.actuator import FieldActuator
 
-    material = MSRubber(get_parameter_set("wang2021-round3"))
-    lqr = default_lqr_gain()
-    roads = {"bump": bump_road(0.04, 5.0, 25.0, duration=5.0, dt=1e-3),
-             "random": random_road(64e-6, 60 / 3.6, duration=5.0, dt=1e-3, seed=seed)}
+    material = _paper_material()
+    lqr = lqr_gain_for("quarter")
+    setup = ControlSetup(K=tuple(np.ravel(K)), lqr_K=lqr, force_mode=force_mode, inverse_method=inverse_method)
+    roads = {"bump": paper_bump(), "random": paper_random_road(seed)}
     table = {}
     for rname, road in roads.items():
-        table[rname] = {}
-        for s in ALL_STRATEGIES:
-            r = Simulation(make_strategy(s, K=K, force_mode=force_mode, lqr_gain=lqr), road, material=material,
-                           inverse_method=inverse_method).run()
-            table[rname][s] = {**r.rms, "vdv": r.vdv, "coil_energy_J": r.coil_energy}
+        runs = run_strategies(ALL_STRATEGIES, road, material=material, setup=setup)
+        table[rname] = {s: {**r.rms, "vdv": r.vdv, "coil_energy_J": r.coil_energy} for s, r in runs.items()}
     lag = {}
     for s in LAG_STRATEGIES:
         lag[s] = {}
         for tau in TAU_SWEEP:
-            r = Simulation(make_strategy(s, K=K, force_mode=force_mode, lqr_gain=lqr), roads["random"], material=material,
-                           inverse_method=inverse_method, actuator=FieldActuator(tau_B=tau)).run()
+            r = run_strategies((s,), roads["random"], material=material,
+                               setup=replace(setup, actuator=FieldActuator(tau_B=tau)))[s]
             lag[s][tau] = {**r.rms, "coil_energy_J": r.coil_energy}
     mc = None
     if mc_realizations >= 2:
@@ -211,25 +206,23 @@ def vehicle_cases(K, seed: int = 0, force_mode: str = "linear+u", inverse_method
     {strategy: VehicleResult}}}``. hinf and active use ``K`` at every corner (decentralised), lqr the
     vehicle's own LQR gain."""
     from ..control.strategies import ALL_STRATEGIES
-    from ..roads import random_road_pair
+    from ..study import RoadSpec
     from ..vehicle.model import builtin_vehicle
-    from ..vehicle_simulation import VehicleSimulation, track_width, vehicle_lqr_gain
 
-    material = MSRubber(get_parameter_set("wang2021-round3"))
+    material = _paper_material()
+    b, r = wang2021.BUMP, wang2021.RANDOM_ROAD
+    roads = {"bump": RoadSpec("bump", "bump", b["speed_kmh"], b["duration"], wang2021.TIME_STEP),
+             "random": RoadSpec("random", "random", r["speed_kmh"], r["duration"], wang2021.TIME_STEP, gq=r["gq"],
+                                seed=seed, tracks="correlated")}
     out = {}
     for name in ("half", "full"):
         model = builtin_vehicle(name)
-        lqr = vehicle_lqr_gain(model)
-        bump = bump_road(0.04, 5.0, 25.0, duration=5.0, dt=1e-3)
-        left, right = random_road_pair(64e-6, 60 / 3.6, 5.0, 1e-3, seed, "correlated", track_width=track_width(model)
-                                       if name == "full" else 1.5)
-        roads = {"bump": (bump, None, 25.0), "random": (left, right if name == "full" else None, 60 / 3.6)}
+        setup = ControlSetup(K=K, lqr_K=lqr_gain_for(model), force_mode=force_mode, inverse_method=inverse_method)
         out[name] = {}
-        for rname, (road, rr, speed) in roads.items():
-            out[name][rname] = {
-                s: VehicleSimulation(model, s, road, speed=speed, right_road=rr, material=material, gain=K,
-                                     lqr_gain=lqr, force_mode=force_mode, inverse_method=inverse_method).run()
-                for s in ALL_STRATEGIES}
+        for rname, spec in roads.items():
+            left, right, speed = build_road(spec, model)
+            out[name][rname] = run_strategies(ALL_STRATEGIES, left, material=material, vehicle=model, setup=setup,
+                                              speed=speed, right=right)
     return out
 
 

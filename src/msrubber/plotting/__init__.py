@@ -3,7 +3,7 @@
 from .frequency import plot_frequency_responses
 from .inverse import plot_inverse_check
 from .modulus import plot_modulus
-from .simulation import plot_fields, plot_force_deflection, plot_responses
+from .simulation import plot_fields, plot_force_deflection, plot_responses, plot_series
 
-__all__ = ["plot_modulus", "plot_frequency_responses", "plot_inverse_check", "plot_responses", "plot_force_deflection",
+__all__ = ["plot_series", "plot_modulus", "plot_frequency_responses", "plot_inverse_check", "plot_responses", "plot_force_deflection",
            "plot_fields"]

@@ -128,3 +128,31 @@ def plot_vehicle_responses(results: dict, path, title: str = ""):
         fig.suptitle(wrap_title(title, 90))
     _save(fig, path)
     plt.close(fig)
+
+
+def plot_series(series: dict, path, title: str = ""):
+    """Responses against time from time-series columns (the CSV of ``simulate --out``), one line per
+    strategy: ``series`` maps a strategy to its columns (``time_s`` and any of the quarter car's
+    ``body_acceleration_m_s2``, ``suspension_deflection_m``, ``tire_deflection_m`` or a vehicle's
+    ``<signal>_<corner>`` columns; the first corner is drawn)."""
+    plt = _pyplot()
+    first = next(iter(series.values()))
+    wanted = []
+    for stem, label in (("body_acceleration_m_s2", "body acceleration [m/s²]"),
+                        ("suspension_deflection_m", "suspension deflection [m]"),
+                        ("tire_deflection_m", "tire deflection [m]")):
+        col = stem if stem in first else next((c for c in first if c.startswith(stem + "_")), None)
+        if col is not None:
+            wanted.append((col, label if col == stem else f"{label}, {col[len(stem) + 1:]}"))
+    fig, axes = plt.subplots(len(wanted), 1, figsize=(9, 2.7 * len(wanted)), sharex=True, squeeze=False)
+    for ax, (col, label) in zip(axes[:, 0], wanted):
+        for name, cols in series.items():
+            ax.plot(cols["time_s"], cols[col], lw=1, label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8, ncol=3)
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(wrap_title(title, 100))
+    _save(fig, path)
+    plt.close(fig)

@@ -27,6 +27,7 @@ from ..control.strategies import MEASUREMENT_ROWS
 from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
 from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
+from ..roads import road_from_csv
 
 __all__ = ["Study", "RoadSpec", "StudyError", "load_study", "parse_study", "study_template", "paper_study_text",
            "ROAD_KINDS", "GAINS"]
@@ -316,6 +317,7 @@ def _material(sec: _Section, base: Path, seed: int):
                 sec.fail("params", params, f"neither a parameter-set name ({', '.join(available_parameter_sets())}) "
                                            f"nor a file ({p})")
             params = str(p)
+    _deep(sec, "data" if data is not None else "params", data or params, _read_material)
     fit = sec.sub("fit")
     if data is None and fit.data:
         fit.fail(None, fit.data, "material.fit needs material.data (the rheometer data to fit)")
@@ -436,6 +438,10 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         kw["right_file"] = sec.path_value("right_file", base)
         if kw["right_file"] is not None and vehicle_type != "full":
             sec.fail("right_file", sec.data["right_file"], "a right-hand track needs a full car")
+        v = None if speed is None else speed / 3.6
+        for name in ("file", "right_file"):
+            if kw[name] is not None:
+                _deep(sec, name, kw[name], lambda f: road_from_csv(f, dt=step, speed=v, duration=duration))
         if speed is None and vehicle_type in ("half", "full"):
             sec.fail(None, sec.data, "a road file under a half or full car needs speed_kmh (the rear axle meets "
                                      "the road wheelbase / speed later)")
@@ -448,6 +454,34 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
                              key=where, line=sec.line_of(where)) from None
     sec.done()
     return RoadSpec(name=name, kind=kind, speed_kmh=speed, duration=duration, dt=step, **kw)
+
+
+def _read_material(spec: str) -> None:
+    """Read a material file now, so that ``study check`` finds what ``study run`` would."""
+    if spec in available_parameter_sets():
+        return
+    if spec.lower().endswith(".json"):
+        from ..materials import load_parameters
+
+        load_parameters(spec)
+    else:
+        from ..identification import read_modulus_csv
+
+        read_modulus_csv(spec)
+
+
+def _deep(sec: _Section, name: str, value: str, read) -> None:
+    """Run ``read(value)``; its error (a malformed file) is reported on the key that names the file."""
+    try:
+        read(value)
+    except InputError as exc:
+        sec.fail(name, sec.data.get(name, value), str(exc))
+    except Exception as exc:  # noqa: BLE001 - a reader's own error types (DataError, ParameterError)
+        from ..exceptions import MSRubberError
+
+        if not isinstance(exc, MSRubberError):
+            raise
+        sec.fail(name, sec.data.get(name, value), str(exc))
 
 
 def _vehicle_type(spec: str) -> str:
@@ -490,10 +524,9 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
         veh.fail("file", veh.data["file"], "give either vehicle.type or vehicle.file, not both")
     vfile = veh.path_value("file", base)
     vehicle = vfile if vfile is not None else veh.text("type", "quarter", ("quarter", "half", "full"))
-    try:
-        vtype = _vehicle_type(vehicle)
-    except InputError as exc:
-        veh.fail("file", veh.data.get("file"), str(exc))
+    holder = []
+    _deep(veh, "file" if vfile is not None else "type", vehicle, lambda v: holder.append(_vehicle_type(v)))
+    vtype = holder[0]
     seat = _pair(veh, "seat", (0.0, 0.0), "m")
     if any(abs(v) > 10 for v in seat):
         veh.fail("seat", list(seat), "must lie within 10 m of the centre of mass [m]")
