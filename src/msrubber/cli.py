@@ -716,12 +716,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     if as_json:
         _emit_json(d)
         return
-    click.echo(f"{strategy}, {model.type} car on {rd.kind} ({rd.description}), {d['steps']} steps in "
-               f"{d['compute_time_s']:.3f} s")
-    for m, v in d["rms"].items():
-        click.echo(f"  {m:30s} RMS {v:.5g}")
-    for c, dd in d["corners"].items():
-        click.echo(f"  {c:12s} " + "  ".join(f"{m} {v:.4g}" for m, v in dd["rms"].items()))
+    click.echo(res.summary())
 
 
 @cli.command()
@@ -805,12 +800,7 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
     if as_json:
         _emit_json(d)
         return
-    click.echo(f"{strategy} on {rd.kind} ({rd.description}), {d['steps']} steps of {rd.dt:g} s in {d['compute_time_s']:.3f} s, "
-               f"{d['newton_iterations']} Newton iterations")
-    for m in ("body_acceleration", "suspension_deflection", "tire_deflection"):
-        click.echo(f"  {m:22s} RMS {d['rms'][m]:.5g}  peak {d['peak'][m]:.5g}")
-    click.echo(f"  Wk-weighted body acceleration {d['rms']['weighted_body_acceleration']:.5g} m/s2, VDV {d['vdv']:.5g} "
-               f"m/s^1.75, dynamic tire load {d['rms']['dynamic_tire_load']:.4g}, coil energy {d['coil_energy_J']:.4g} J")
+    click.echo(res.summary())
 
 
 @cli.command()
@@ -935,14 +925,7 @@ def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, se
     if as_json:
         _emit_json(res.to_dict())
         return
-    click.echo(f"{len(res.per_realisation)} realisations x {len(cfg.strategies)} strategies in {res.compute_time_s:.1f} s")
-    for s, d in res.summary.items():
-        click.echo(f"  {s:12s} " + "  ".join(f"{m} {d[m]['mean']:.4g} [{d[m]['ci95'][0]:.4g}, {d[m]['ci95'][1]:.4g}]"
-                                            for m in ("body_acceleration", "suspension_deflection", "tire_deflection")))
-    for pair, d in res.paired.items():
-        m = d["body_acceleration"]
-        verdict = f"{m['lower']} lower (significant)" if m["significant"] else "not significant"
-        click.echo(f"  body acceleration, {pair}: {m['mean']:+.4g} [{m['ci95'][0]:+.4g}, {m['ci95'][1]:+.4g}], {verdict}")
+    click.echo(res.summary_text())
 
 
 @cli.command()

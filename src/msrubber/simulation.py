@@ -133,6 +133,18 @@ class SimulationResult:
         lines += [",".join(repr(float(v)) for v in row) for row in arr]
         atomic_write_text(path, "\n".join(lines) + "\n")
 
+    def summary(self) -> str:
+        """A few lines for the terminal (``msrubber simulate``)."""
+        d = self.to_dict()
+        lines = [f"{self.strategy} on {self.road_kind} ({self.meta.get('road', '')}), {d['steps']} steps of "
+                 f"{self.meta.get('dt_s', float('nan')):g} s in {d['compute_time_s']:.3f} s, {d['newton_iterations']} "
+                 "Newton iterations"]
+        lines += [f"  {m:22s} RMS {d['rms'][m]:.5g}  peak {d['peak'][m]:.5g}" for m in METRICS]
+        lines.append(f"  Wk-weighted body acceleration {d['rms'].get('weighted_body_acceleration', float('nan')):.5g} "
+                     f"m/s2, VDV {d['vdv']:.5g} m/s^1.75, dynamic tire load "
+                     f"{d['rms'].get('dynamic_tire_load', float('nan')):.4g}, coil energy {d['coil_energy_J']:.4g} J")
+        return "\n".join(lines)
+
     def to_dict(self) -> dict:
         duration = float(self.time_s[-1] - self.time_s[0])
         meta = {k: v for k, v in self.meta.items() if k != "actuator_model"}

@@ -238,6 +238,16 @@ class VehicleResult:
         """The flat metrics of a Monte Carlo run (no per-corner mapping)."""
         return {k: v for k, v in self.metrics.items() if k != "corners"}
 
+    def summary(self) -> str:
+        """A few lines for the terminal (``msrubber simulate --vehicle``)."""
+        d = self.to_dict()
+        lines = [f"{self.strategy}, {self.model.type} car on {self.meta.get('road_kind', 'the road')} "
+                 f"({self.meta.get('road', '')}), {d['steps']} steps in {d['compute_time_s']:.3f} s"]
+        lines += [f"  {m:30s} RMS {v:.5g}" for m, v in d["rms"].items()]
+        lines += [f"  {c:12s} " + "  ".join(f"{m} {v:.4g}" for m, v in dd["rms"].items())
+                  for c, dd in d["corners"].items()]
+        return "\n".join(lines)
+
     def to_dict(self) -> dict:
         """The ``simulate --json`` object for a vehicle."""
         mt = self.metrics
@@ -510,6 +520,6 @@ class VehicleSimulation:
                 f"{self.integrator.newton_tol:g} N)")
         return VehicleResult(self.strategy, self.model, road.time_s, zg, out.q, out.v, out.a, out.field, out.force,
                              out.desired_force, int(out.iterations.sum()), elapsed, self.seat, self.actuator,
-                             {"dt_s": dt, "road": road.description, "speed_m_s": self.speed,
+                             {"dt_s": dt, "road": road.description, "road_kind": road.kind, "speed_m_s": self.speed,
                               **({"device_strategies": dict(zip(mdl.device_names, self.device_strategy_names()))}
                                  if self.device_strategies else {})})

@@ -153,6 +153,14 @@ def test_reproduce_writes_the_report(tmp_path):
         assert ours[("hinf", m)] == pytest.approx(api[m], rel=1e-9)
         assert float(next(r["ratio"] for r in rows if r["strategy"] == "hinf" and r["metric"] == m)) == pytest.approx(
             ours[("hinf", m)] / float(next(r["paper"] for r in rows if r["strategy"] == "hinf" and r["metric"] == m)))
+    # reproduce is the paper's study: `study run` on it gives Tables 1 and 2 to the last digit
+    assert run("study", "init", str(tmp_path / "paper.toml"), "--from", "paper").returncode == 0
+    r = run("study", "run", str(tmp_path / "paper.toml"), "--out", str(tmp_path / "st"), "--json")
+    assert r.returncode == 0, r.stderr
+    study = json.loads(r.stdout)["results"]
+    for road, name in (("bump", "table1_bump_rms.csv"), ("random", "table2_random_rms.csv")):
+        for row in _csv.DictReader((out / name).read_text().splitlines()):
+            assert study[road][row["strategy"]][row["metric"]]["mean"] == pytest.approx(float(row["ours"]), rel=1e-12)
     acc = {s: ours[(s, "body_acceleration")] for s in ("active", "hinf", "skyhook", "passive-off", "passive-on")}
     order_holds = all(acc[a] < acc[b] for a, b in zip(list(acc), list(acc)[1:]))
     line = next(ln for ln in report.splitlines() if ln.startswith("| Bump: body acceleration active < hinf"))

@@ -307,6 +307,20 @@ class MonteCarloResult:
                 "paired_differences": self.paired, "realizations": len(self.per_realisation),
                 "compute_time_s": self.compute_time_s, "seed": self.config.seed, "vehicle": self.config.vehicle_name}
 
+    def summary_text(self) -> str:
+        """A few lines for the terminal (``msrubber montecarlo``); ``summary`` is the statistics mapping."""
+        lines = [f"{len(self.per_realisation)} realisations x {len(self.config.strategies)} strategies in "
+                 f"{self.compute_time_s:.1f} s"]
+        for s, d in self.summary.items():
+            lines.append(f"  {s:12s} " + "  ".join(f"{m} {d[m]['mean']:.4g} [{d[m]['ci95'][0]:.4g}, {d[m]['ci95'][1]:.4g}]"
+                                                 for m in METRICS))
+        for pair, d in self.paired.items():
+            m = d["body_acceleration"]
+            verdict = f"{m['lower']} lower (significant)" if m["significant"] else "not significant"
+            lines.append(f"  body acceleration, {pair}: {m['mean']:+.4g} [{m['ci95'][0]:+.4g}, {m['ci95'][1]:+.4g}], "
+                         f"{verdict}")
+        return "\n".join(lines)
+
     def write(self, out_dir) -> None:
         """realizations.csv (one row per realisation and strategy), summary.json, boxplots.png."""
         d = ensure_dir(out_dir)

@@ -32,7 +32,8 @@ from ..inverse import inverse_check
 from ..materials import MSRubber
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..simulation import METRICS
-from ..study.build import ControlSetup, build_road, lqr_gain_for, paper_bump, paper_random_road, run_strategies
+from ..study.build import (ControlSetup, build_road, lqr_gain_for, paper_bump, paper_random_road, resolve_parameters,
+                           run_strategies)
 from ..vehicle import hinf_plant_matrices
 from . import reference as ref
 from .checks import TOL, claim_rows, deviation_rows, hypothesis_runs, parameter_rows, staging_evidence
@@ -60,13 +61,24 @@ def _paper_material() -> MSRubber:
     return MSRubber(get_parameter_set(DEFAULT_MAXWELL))
 
 
+def paper_study():
+    """The paper's study (package data, ``msrubber study init --from paper``): its material, strategies,
+    field range and roads are the scenario that ``reproduce`` runs."""
+    from ..study import paper_study_text, parse_study
+
+    return parse_study(paper_study_text(), "paper.toml")
+
+
 def simulate_paper_cases(K, bump_duration=5.0, random_seed=0, force_mode="linear+u", inverse_method="robust"):
-    """The ten simulations: ``{"bump": {strategy: result}, "random": {...}}`` (the paper's study,
-    ``msrubber study init --from paper``, through the same builder)."""
-    setup = ControlSetup(K=tuple(np.ravel(K)), force_mode=force_mode, inverse_method=inverse_method)
-    roads = {"bump": paper_bump(duration=bump_duration), "random": paper_random_road(random_seed)}
-    material = _paper_material()
-    return {rname: run_strategies(PAPER_STRATEGIES, road, material=material, setup=setup)
+    """The ten simulations: ``{"bump": {strategy: result}, "random": {...}}``: the paper's study
+    (:func:`paper_study`) through the study's builder, with the gain ``K``."""
+    st = paper_study()
+    setup = ControlSetup(K=tuple(np.ravel(K)), field_range_T=st.field_range_T, force_mode=force_mode,
+                         inverse_method=inverse_method)
+    roads = {"bump": build_road(replace(st.road("bump"), duration=bump_duration))[0],
+             "random": build_road(replace(st.road("random"), seed=random_seed))[0]}
+    material = MSRubber(resolve_parameters(st.material_params))
+    return {rname: run_strategies(st.strategies, road, material=material, setup=setup)
             for rname, road in roads.items()}
 
 
