@@ -35,7 +35,8 @@ __all__ = ["VehicleSimulation", "VehicleResult", "road_inputs", "CORNER_SIGNALS"
            "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
 
 
-def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3):
+def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3, alpha: float = 4.0, beta: float = 10.0,
+                     rho: float = 1.0):
     """LQR state feedback ``u = -K [q, q']`` on the vehicle plant with the H-infinity design's weights.
 
     The road states are not measured, so their columns are dropped. When the device forces have a
@@ -46,11 +47,11 @@ def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3):
     from .control import LTIPlant, lqr_gain
     from .vehicle.model import vehicle_hinf_plant
 
-    plant = LTIPlant(**vehicle_hinf_plant(model))
-    R = plant.Dzu.T @ plant.Dzu
+    plant = LTIPlant(**vehicle_hinf_plant(model, alpha=alpha, beta=beta))
+    R = rho * plant.Dzu.T @ plant.Dzu
     ev = np.linalg.eigvalsh(R)
     floor = r_floor if ev[0] < 1e-9 * ev[-1] else 0.0
-    return lqr_gain(plant, r_floor=floor)[:, :2 * model.n_dof]
+    return lqr_gain(plant, rho=rho, r_floor=floor)[:, :2 * model.n_dof]
 
 
 def track_width(model: VehicleModel) -> float:
@@ -318,6 +319,10 @@ class VehicleSimulation:
         ``lqr``: the state-feedback gain (m x 2n) over [q, v].
     seat : (float, float)
         Seat point (x forward, y left) from the centre of mass [m], for the seat acceleration.
+    passive_field, skyhook_field : float, optional
+        The field of ``passive-on`` and the "on" field of ``skyhook`` [T] (default: the upper bound of the
+        field range); with ``c_sky``, ``c_ground`` [N s/m] and ``hybrid_alpha`` [-], the strategies'
+        tunable constants (:data:`msrubber.experiments.tuning.TUNABLE`).
     device_strategies : mapping, optional
         Device name (``front``, ``rear``, or ``front_left`` ...) -> strategy for that device, e.g. a
         semi-active front axle over a passive rear: ``{"rear": "passive-off"}``. ``active`` and ``lqr``
@@ -342,6 +347,8 @@ class VehicleSimulation:
     c_ground: float = GROUNDHOOK_C
     hybrid_alpha: float = HYBRID_ALPHA
     device_strategies: dict | None = None
+    passive_field: float | None = None
+    skyhook_field: float | None = None
 
     def __post_init__(self):
         self.model = load_vehicle(self.vehicle)
@@ -388,7 +395,8 @@ class VehicleSimulation:
         """``(code, constant field, measured outputs, G)`` of one strategy at every corner (G: m x ny)."""
         opts = self.inverse_options
         if s in ("passive-on", "passive-off"):
-            return VehicleLaw.CONSTANT_FIELD, (opts.B_upper if s == "passive-on" else opts.B_lower), (), np.zeros((m, 0))
+            on = opts.B_upper if self.passive_field is None else float(self.passive_field)
+            return VehicleLaw.CONSTANT_FIELD, (on if s == "passive-on" else opts.B_lower), (), np.zeros((m, 0))
         if s == "skyhook":
             return VehicleLaw.SKYHOOK_ON_OFF, 0.0, (), np.zeros((m, 0))
         meas = ("tire-deflection", "body-velocity")
@@ -421,7 +429,8 @@ class VehicleSimulation:
         k_lin = np.array([d.linear_stiffness(EQ30_MODULUS) for d in mdl.devices])
         per_device = self.device_strategy_names()
         codes = np.zeros(m, dtype=np.int64)
-        Bconst, Bon = np.zeros(m), np.full(m, self.inverse_options.B_upper)
+        Bconst = np.zeros(m)
+        Bon = np.full(m, self.inverse_options.B_upper if self.skyhook_field is None else float(self.skyhook_field))
         if per_device[0] == "lqr":
             if self.lqr_gain is None:
                 raise ParameterError("the lqr strategy needs lqr_gain (m x 2n over [q, v])")

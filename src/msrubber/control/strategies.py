@@ -121,18 +121,21 @@ PAPER_STRATEGIES = ("passive-on", "passive-off", "skyhook", "hinf", "active")
 
 def paper_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
                    force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0,
-                   B_lower: float = FIELD_RANGE_T[0]) -> Strategy:
+                   B_lower: float = FIELD_RANGE_T[0], passive_field: float | None = None,
+                   skyhook_field: float | None = None) -> Strategy:
     """One of the paper's five strategies by name (``K`` is used by ``hinf`` and ``active``).
 
     The default K is the published gain of Sec. 3.2 (alpha = 4, beta = 10). ``passive-on`` holds
-    ``B_upper`` [T], ``passive-off`` the device's lowest field ``B_lower`` [T] (0 T in the paper; docs S6).
+    ``B_upper`` [T] (or ``passive_field``, a tuned passive mount), ``passive-off`` the device's lowest field
+    ``B_lower`` [T] (0 T in the paper; docs S6); ``skyhook`` switches between ``B_lower`` and ``B_upper`` (or
+    ``skyhook_field``).
     """
     if name == "passive-on":
-        return ConstantField(B_upper, name="passive-on")
+        return ConstantField(B_upper if passive_field is None else float(passive_field), name="passive-on")
     if name == "passive-off":
         return ConstantField(float(B_lower), name="passive-off")
     if name == "skyhook":
-        return SkyhookOnOff(B_upper, name="skyhook")
+        return SkyhookOnOff(B_upper if skyhook_field is None else float(skyhook_field), name="skyhook")
     if name == "hinf":
         return SemiActiveForce(tuple(np.ravel(K)), tuple(measure), force_mode, k_lin, name="hinf")
     if name == "active":
@@ -153,7 +156,8 @@ HYBRID_ALPHA = 0.5
 def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
                   force_mode: str = "linear+u", k_lin: float = 8000.0, active_stiffness: float = 10100.0,
                   c_sky: float = SKYHOOK_C, c_ground: float = GROUNDHOOK_C, hybrid_alpha: float = HYBRID_ALPHA,
-                  lqr_gain=None, B_lower: float = FIELD_RANGE_T[0]) -> Strategy:
+                  lqr_gain=None, B_lower: float = FIELD_RANGE_T[0], passive_field: float | None = None,
+                  skyhook_field: float | None = None) -> Strategy:
     """Any strategy of :data:`ALL_STRATEGIES` by name.
 
     The new laws are desired forces that the inverse model turns into a field, like the H-infinity one
@@ -166,7 +170,8 @@ def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FI
     """
     if name in PAPER_STRATEGIES:
         return paper_strategy(name, K=K, measure=measure, B_upper=B_upper, force_mode=force_mode, k_lin=k_lin,
-                              active_stiffness=active_stiffness, B_lower=B_lower)
+                              active_stiffness=active_stiffness, B_lower=B_lower, passive_field=passive_field,
+                              skyhook_field=skyhook_field)
     if name == "skyhook-continuous":
         return SemiActiveForce((c_sky,), ("body-velocity",), force_mode, k_lin, name=name)
     if name == "groundhook":

@@ -47,3 +47,40 @@ def plot_sweep(rows, name, strategies, metrics, path):
     axes[0, 0].legend(fontsize=8)
     _save(fig, path)
     plt.close(fig)
+
+
+_PASSIVE = ("passive-on", "passive-off")
+
+
+def plot_fronts(fronts: dict, objectives, path, title: str = ""):
+    """The 2-D projections of each strategy's Pareto front, one colour per strategy; the passive envelope
+    (passive-on and passive-off points, joined) dashed, the ideal active front in black."""
+    import itertools
+
+    plt = _pyplot()
+    pairs = list(itertools.combinations(range(len(objectives)), 2))
+    fig, axes = plt.subplots(1, len(pairs), figsize=(5.2 * len(pairs), 4.4), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, (i, j) in zip(axes[0], pairs):
+        oi, oj = objectives[i], objectives[j]
+        passive = []
+        for k, (s, pts) in enumerate(fronts.items()):
+            x = [p[oi]["mean"] for p in pts]
+            y = [p[oj]["mean"] for p in pts]
+            if s in _PASSIVE:
+                passive += list(zip(x, y))
+            style = dict(color="black", marker="s", ms=4) if s == "active" else dict(color=colours[k % len(colours)],
+                                                                                     marker="o", ms=3.5)
+            order = np.argsort(x)
+            ax.plot(np.asarray(x)[order], np.asarray(y)[order], lw=1, label=s, **style)
+        if passive:
+            px, py = zip(*sorted(passive))
+            ax.plot(px, py, ls="--", color="grey", lw=1.2, label="passive envelope")
+        ax.set_xlabel(_LABELS.get(oi, oi))
+        ax.set_ylabel(_LABELS.get(oj, oj))
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)

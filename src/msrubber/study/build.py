@@ -53,11 +53,18 @@ def paper_random_road(seed: int = 0, gq: float | None = None, speed_kmh: float |
 
 # ------------------------------------------------------------------------------------- H-infinity
 def quarter_plant(alpha: float = wang2021.HINF_ALPHA, beta: float = wang2021.HINF_BETA,
-                  measure=wang2021.HINF_MEASURE) -> LTIPlant:
-    """The paper's quarter-car design plant (Eqs. 19-27) for weights ``alpha``, ``beta`` [-]."""
-    from ..vehicle import hinf_plant_matrices
+                  measure=wang2021.HINF_MEASURE, device=None) -> LTIPlant:
+    """The paper's quarter-car design plant (Eqs. 19-27) for weights ``alpha``, ``beta`` [-]; with a
+    ``device`` (:class:`~msrubber.vehicle.MSRubberDevice`), its linearised stiffness (Eq. 30) and damper."""
+    from dataclasses import replace
 
-    return LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=tuple(measure)), name="quarter-car")
+    from ..vehicle import hinf_plant_matrices
+    from ..vehicle.quarter_car import WANG2021_QUARTER_CAR
+
+    car = WANG2021_QUARTER_CAR
+    if device is not None:
+        car = replace(car, k_s=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS), c_s=device.damping)
+    return LTIPlant(**hinf_plant_matrices(car, alpha=alpha, beta=beta, measure=tuple(measure)), name="quarter-car")
 
 
 @dataclass(frozen=True)
@@ -97,21 +104,28 @@ def _expand(K, m: int) -> np.ndarray:
     return out
 
 
+#: a cheaper synthesis for the many redesigns of a tuning (no LMI stage, 2 random starts, 1000 norm
+#: evaluations); on the quarter car it reaches the full design's gamma for (alpha, beta) = (4, 10), (8, 3)
+QUICK_DESIGN = {"max_iter": 0, "restarts": 2, "max_evals": 1000}
+
+
 def design_gain(vehicle="quarter", gain="design", *, alpha: float = wang2021.HINF_ALPHA,
-                beta: float = wang2021.HINF_BETA, measure=wang2021.HINF_MEASURE, seed: int = 0) -> GainChoice:
+                beta: float = wang2021.HINF_BETA, measure=wang2021.HINF_MEASURE, seed: int = 0,
+                quick: bool = False, device=None) -> GainChoice:
     """The hinf/active gain for a vehicle: ``"paper"`` (the published K, at every corner),
     ``"design"`` (centralised), ``"decentralised"`` (each device on its own corner's sensors), ``"lmi"``
     (the coordinate descent's gain) or given numbers.
 
     ``vehicle`` is ``"quarter"`` (the paper's plant, Eqs. 19-27) or anything
     :func:`~msrubber.vehicle.model.load_vehicle` takes (the vehicle plant, whose designs are bounded at
-    :data:`~msrubber.vehicle.model.VEHICLE_MAX_GAIN_NORM` in plant units, docs V2).
+    :data:`~msrubber.vehicle.model.VEHICLE_MAX_GAIN_NORM` in plant units, docs V2). ``quick`` uses
+    :data:`QUICK_DESIGN` (for tuning, which redesigns the gain for every candidate).
     """
     from ..control import GainStructure, synthesize_sof_hinf
 
     quarter = isinstance(vehicle, str) and vehicle == "quarter"
     if quarter:
-        plant, model, bound, structure = quarter_plant(alpha, beta, measure), None, None, None
+        plant, model, bound, structure = quarter_plant(alpha, beta, measure, device), None, None, None
     else:
         from ..vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, vehicle_hinf_plant
 
@@ -124,7 +138,8 @@ def design_gain(vehicle="quarter", gain="design", *, alpha: float = wang2021.HIN
                      if gain == "decentralised" and model.n_devices > 1 else None)
     design = None
     if isinstance(gain, str) and gain in ("design", "decentralised", "lmi"):
-        design = synthesize_sof_hinf(plant, seed=seed, structure=structure, max_gain_norm=bound)
+        design = synthesize_sof_hinf(plant, seed=seed, structure=structure, max_gain_norm=bound,
+                                     **(QUICK_DESIGN if quick else {}))
         Kmat = design.lmi_K if gain == "lmi" else design.K
         gamma = design.lmi_exact_gamma if gain == "lmi" else design.gamma
         K = Kmat.ravel().tolist() if Kmat.shape[0] == 1 else Kmat.tolist()
@@ -141,18 +156,20 @@ def design_gain(vehicle="quarter", gain="design", *, alpha: float = wang2021.HIN
     return GainChoice(K, float(closed_loop_hinf_norm(plant, Kmat).norm), gain, alpha, beta, tuple(measure))
 
 
-def lqr_gain_for(vehicle="quarter", alpha: float = wang2021.HINF_ALPHA, beta: float = wang2021.HINF_BETA):
-    """The ``lqr`` strategy's state feedback: on the quarter car's full state with the H-infinity weights,
-    or on a vehicle's [q, q'] (:func:`~msrubber.vehicle_simulation.vehicle_lqr_gain`)."""
+def lqr_gain_for(vehicle="quarter", alpha: float = wang2021.HINF_ALPHA, beta: float = wang2021.HINF_BETA,
+                 rho: float = 1.0):
+    """The ``lqr`` strategy's state feedback: on the quarter car's full state with the H-infinity weights
+    (``rho`` weighs the control, :func:`~msrubber.control.lqr_gain`), or on a vehicle's [q, q']
+    (:func:`~msrubber.vehicle_simulation.vehicle_lqr_gain`)."""
     if isinstance(vehicle, str) and vehicle == "quarter":
         from ..control import lqr_gain
         from ..vehicle import hinf_plant_matrices
 
-        return lqr_gain(LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=ALL_STATES))).ravel()
+        return lqr_gain(LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=ALL_STATES)), rho=rho).ravel()
     from ..vehicle.model import load_vehicle
     from ..vehicle_simulation import vehicle_lqr_gain
 
-    return vehicle_lqr_gain(load_vehicle(vehicle))
+    return vehicle_lqr_gain(load_vehicle(vehicle), alpha=alpha, beta=beta, rho=rho)
 
 
 # ------------------------------------------------------------------------------------- roads
@@ -191,7 +208,9 @@ class ControlSetup:
     """Everything of the control chain that a simulation needs beyond the car and the road.
 
     ``K``: the hinf/active gain (see :class:`GainChoice`); ``lqr_K``: the lqr gain; ``field_range_T``
-    [T]; ``measure``: the quarter car's measured outputs of ``K``; ``seat`` (x, y) [m] for a vehicle.
+    [T]; ``measure``: the quarter car's measured outputs of ``K``; ``seat`` (x, y) [m] for a vehicle;
+    ``constants``: the strategies' tunable constants by name (``c_sky``, ``c_ground`` [N s/m],
+    ``hybrid_alpha`` [-], ``passive_field``, ``skyhook_field`` [T]; defaults where absent).
     """
 
     K: object = wang2021.HINF_K
@@ -203,6 +222,7 @@ class ControlSetup:
     actuator: FieldActuator = field(default_factory=FieldActuator)
     seat: tuple = (0.0, 0.0)
     device_strategies: dict | None = None
+    constants: dict = field(default_factory=dict)
 
     @property
     def inverse_options(self) -> InverseOptions:
@@ -224,7 +244,7 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
         strat = make_strategy(strategy, K=tuple(np.ravel(setup.K)), measure=tuple(setup.measure), B_upper=hi,
                               B_lower=lo, force_mode=setup.force_mode, k_lin=device.linear_stiffness(EQ30_MODULUS),
                               active_stiffness=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS),
-                              lqr_gain=setup.lqr_K)
+                              lqr_gain=setup.lqr_K, **setup.constants)
         return Simulation(strat, road, material=material, device=device, inverse_method=setup.inverse_method,
                           inverse_options=setup.inverse_options, integrator=integ, actuator=setup.actuator)
     from ..vehicle_simulation import VehicleSimulation
@@ -233,7 +253,7 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
                              gain=setup.K, lqr_gain=setup.lqr_K, force_mode=setup.force_mode,
                              inverse_method=setup.inverse_method, inverse_options=setup.inverse_options,
                              integrator=integ, actuator=setup.actuator, seat=tuple(setup.seat),
-                             device_strategies=setup.device_strategies)
+                             device_strategies=setup.device_strategies, **setup.constants)
 
 
 def run_strategies(strategies, road: RoadProfile, *, material: MSRubber, vehicle="quarter",

@@ -1,0 +1,737 @@
+"""Tuning every strategy's constants, and Pareto fronts of comfort, road holding, travel and power.
+
+Every strategy declares its free constants with bounds and units (:data:`TUNABLE`); the device design
+may be searched too (:data:`DESIGN_VARIABLES`). A candidate is evaluated on a fixed set of road
+realisations (common random numbers: realisation ``i`` is the road of ``msrubber montecarlo``'s
+realisation ``i`` with the same seed), so that candidates are compared on the same roads and the
+search is deterministic. Evaluations run through :func:`~msrubber.experiments.execution.run_tasks`:
+local processes or a Dask cluster, and, with an output folder, resumable.
+
+* :func:`tune` minimises the mean of one metric subject to constraints ("suspension travel no worse than
+  passive-off") with scipy's differential evolution (bounded, derivative-free, seeded; the default
+  constants are one member of the first population, so the result is never worse than them on the
+  tuning roads).
+* :func:`explore` draws each strategy's Pareto front with pymoo's NSGA-II.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+import re
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .._io import atomic_write_text, ensure_dir
+from ..control.strategies import ALL_STRATEGIES, GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C
+from ..exceptions import InputError
+from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
+from .execution import run_tasks, task_seed
+
+__all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "EvaluationSetup", "evaluate",
+           "parse_constraint", "tune", "TuneResult", "explore", "ExploreResult", "non_dominated"]
+
+
+@dataclass(frozen=True)
+class Tunable:
+    """A free constant: ``name``, ``unit``, bounds ``[low, high]``, ``default``; searched on a log scale if
+    ``log``, over integers if ``integer``."""
+
+    name: str
+    unit: str
+    low: float
+    high: float
+    default: float
+    description: str = ""
+    log: bool = False
+    integer: bool = False
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "unit": self.unit, "low": self.low, "high": self.high, "default": self.default,
+                "log": self.log, "integer": self.integer, "description": self.description}
+
+    # the optimisers work on u = value or log10(value)
+    def lower(self) -> float:
+        return math.log10(self.low) if self.log else self.low
+
+    def upper(self) -> float:
+        return math.log10(self.high) if self.log else self.high
+
+    def to_value(self, u: float) -> float:
+        v = 10.0 ** u if self.log else float(u)
+        v = min(max(v, self.low), self.high)
+        return float(round(v)) if self.integer else v
+
+    def to_search(self, v: float) -> float:
+        return math.log10(v) if self.log else float(v)
+
+
+_C = "damping constant [N s/m] of the desired force"
+
+
+def tunables(strategy: str, field_range_T=wang2021.FIELD_RANGE_T) -> tuple[Tunable, ...]:
+    """The free constants of ``strategy`` for a device with the field range ``field_range_T`` [T].
+
+    ``passive-off`` has none (it is the device at its lowest field). The H-infinity weights of ``hinf``
+    and ``active`` redesign the gain for every candidate (:data:`msrubber.study.build.QUICK_DESIGN`).
+    """
+    lo, hi = float(field_range_T[0]), float(field_range_T[1])
+    weights = (Tunable("alpha", "-", 0.1, 100.0, wang2021.HINF_ALPHA, "weight of the suspension deflection in z",
+                       log=True),
+               Tunable("beta", "-", 0.1, 100.0, wang2021.HINF_BETA, "weight of the tire deflection in z", log=True))
+    table = {
+        "passive-on": (Tunable("field_T", "T", lo, hi, hi, "the constant field of the passive mount"),),
+        "passive-off": (),
+        "skyhook": (Tunable("field_on_T", "T", lo, hi, hi, "the 'on' field of the on-off skyhook"),),
+        "skyhook-continuous": (Tunable("c_sky", "N s/m", 0.0, 20000.0, SKYHOOK_C, "skyhook " + _C),),
+        "groundhook": (Tunable("c_ground", "N s/m", 0.0, 20000.0, GROUNDHOOK_C, "groundhook " + _C),),
+        "hybrid": (Tunable("c_sky", "N s/m", 0.0, 20000.0, SKYHOOK_C, "skyhook " + _C),
+                   Tunable("c_ground", "N s/m", 0.0, 20000.0, GROUNDHOOK_C, "groundhook " + _C),
+                   Tunable("hybrid_alpha", "-", 0.0, 1.0, HYBRID_ALPHA, "share of the skyhook force")),
+        "hinf": weights,
+        "active": weights,
+        "lqr": weights + (Tunable("rho", "-", 0.01, 100.0, 1.0, "weight of the control force", log=True),),
+    }
+    if strategy not in table:
+        raise InputError(f"unknown strategy {strategy!r}; choose from {', '.join(ALL_STRATEGIES)}")
+    return table[strategy]
+
+
+#: the free constants of every strategy for the paper's field range [0, 0.83] T
+TUNABLE = {s: tunables(s) for s in ALL_STRATEGIES}
+
+#: device design variables of the paper's quarter car (the device of Eq. 30); field_max is the upper
+#: bound of the field range, which a stronger electromagnet raises
+DESIGN_VARIABLES = {
+    "layers": Tunable("layers", "-", 2, 30, 10, "MS-rubber layers in 2 stacks (an even number)", integer=True),
+    "layer_area": Tunable("layer_area", "m^2", 0.002, 0.05, 0.01, "sheared area of one layer"),
+    "field_max": Tunable("field_max", "T", 0.2, 1.5, wang2021.FIELD_RANGE_T[1], "the largest field of the device"),
+    "parallel_stiffness": Tunable("parallel_stiffness", "N/m", 0.0, 20000.0, 2100.0, "linear spring in parallel"),
+}
+
+#: metrics a tuning or a front can use (the ``rms`` names of ``simulate --json``, RMS values, and the
+#: coil energy [J]); ``coil_energy`` is accepted for ``coil_energy_J``
+OBJECTIVES = ("body_acceleration", "weighted_body_acceleration", "suspension_deflection", "tire_deflection",
+              "dynamic_tire_load", "coil_energy_J", "vdv", "weighted_seat_acceleration", "pitch_acceleration",
+              "roll_acceleration")
+
+
+def _metric(name: str) -> str:
+    name = name.strip()
+    if name == "coil_energy":
+        return "coil_energy_J"
+    if name not in OBJECTIVES:
+        import difflib
+
+        close = difflib.get_close_matches(name, OBJECTIVES, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise InputError(f"unknown metric {name!r}{hint}; choose from {', '.join(OBJECTIVES)}")
+    return name
+
+
+# ------------------------------------------------------------------------------------- evaluation
+@dataclass(frozen=True)
+class EvaluationSetup:
+    """The fixed part of every evaluation: vehicle, material, roads and control options.
+
+    ``vehicle`` is ``"quarter"`` (the paper's car), ``"half"``, ``"full"`` or a vehicle file's mapping;
+    ``params`` the material parameters (a mapping; default the paper's round 3). Roads: ``realizations``
+    random roads of Gq(n0) = ``gq`` [m^3] at ``speed_kmh`` for ``duration`` [s] with step ``dt`` [s], the
+    roads of ``msrubber montecarlo --seed seed``.
+    """
+
+    vehicle: object = "quarter"
+    params: dict | None = None
+    realizations: int = 20
+    seed: int = 0
+    speed_kmh: float = wang2021.RANDOM_ROAD["speed_kmh"]
+    gq: float = wang2021.RANDOM_ROAD["gq"]
+    duration: float = wang2021.RANDOM_ROAD["duration"]
+    dt: float = wang2021.TIME_STEP
+    tracks: str = "correlated"
+    field_range_T: tuple = wang2021.FIELD_RANGE_T
+    force_mode: str = "linear+u"
+    inverse_method: str = "robust"
+    actuator: dict = field(default_factory=dict)
+    seat: tuple = (0.0, 0.0)
+    design_seed: int = 0
+
+    def __post_init__(self):
+        if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations or \
+                not 1 <= int(self.realizations) <= MAX_REALIZATIONS:
+            raise InputError(f"realizations = {self.realizations!r} must be an integer in [1, {MAX_REALIZATIONS}]")
+        object.__setattr__(self, "seed", check_seed(self.seed))
+        for name in ("speed_kmh", "gq", "duration", "dt"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"{name.replace('_', '-')} = {v!r} must be > 0")
+        check_record(self.duration, self.dt)
+        lo, hi = self.field_range_T
+        if not (0 <= lo < hi <= MAX_FIELD_T):
+            raise InputError(f"field range [{lo!r}, {hi!r}] T must satisfy 0 <= lower < upper <= {MAX_FIELD_T:g}")
+        if self.params is None:
+            object.__setattr__(self, "params", {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
+                                                if k not in ("source", "calibration")})
+        if isinstance(self.vehicle, str) and self.vehicle not in ("quarter", "half", "full"):
+            from .._io import read_json
+            from ..exceptions import ParameterError
+
+            object.__setattr__(self, "vehicle", read_json(self.vehicle, "vehicle file", ParameterError))
+
+    @property
+    def quarter(self) -> bool:
+        return isinstance(self.vehicle, str) and self.vehicle == "quarter"
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["field_range_T"], d["seat"] = list(self.field_range_T), list(self.seat)
+        return d
+
+
+def _check_variables(strategy: str, design, setup: EvaluationSetup) -> tuple[Tunable, ...]:
+    names = [d.strip() for d in design if d.strip()]
+    unknown = [d for d in names if d not in DESIGN_VARIABLES]
+    if unknown:
+        raise InputError(f"unknown design variable {unknown[0]!r}; choose from {', '.join(DESIGN_VARIABLES)}")
+    if names and not setup.quarter:
+        raise InputError("device design variables need the paper's quarter car (a vehicle file gives its devices)")
+    lo, hi = setup.field_range_T
+    out = list(tunables(strategy, setup.field_range_T))
+    for n in names:
+        t = DESIGN_VARIABLES[n]
+        if n == "field_max":
+            t = replace(t, low=max(t.low, lo + 0.05), high=min(t.high, MAX_FIELD_T), default=hi)
+        out.append(t)
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=4)
+def _roads(setup_json: str) -> tuple:
+    """The tuning roads (left, right) of a setup, generated once per process."""
+    from ..roads import random_road, random_road_pair
+
+    s = json.loads(setup_json)
+    speed = s["speed_kmh"] / 3.6
+    out = []
+    model = None
+    if s["vehicle"] != "quarter":
+        from ..vehicle.model import load_vehicle
+
+        model = load_vehicle(s["vehicle"])
+    for i in range(int(s["realizations"]) + int(s.get("extra", 0))):
+        seed = task_seed(s["seed"], i)
+        if model is not None and model.type == "full":
+            from ..vehicle_simulation import track_width
+
+            out.append(random_road_pair(s["gq"], speed, s["duration"], s["dt"], seed, s["tracks"],
+                                        track_width=track_width(model)))
+        else:
+            out.append((random_road(s["gq"], speed, duration=s["duration"], dt=s["dt"], seed=seed), None))
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=256)
+def _gain(vehicle_json: str, alpha: float, beta: float, seed: int, device_json: str):
+    from ..study.build import design_gain
+    from ..vehicle import MSRubberDevice
+
+    vehicle = json.loads(vehicle_json)
+    device = MSRubberDevice(**json.loads(device_json)) if device_json else None
+    return design_gain(vehicle, "design", alpha=alpha, beta=beta, seed=seed, quick=True, device=device).K
+
+
+def _simulation(setup: dict, strategy: str, values: dict):
+    """The simulation of one candidate (``values``: tunables and design variables by name)."""
+    from ..materials import MSRubber, MSRubberParameters
+    from ..study.build import ControlSetup, build_simulation, lqr_gain_for
+    from ..vehicle import MSRubberDevice
+    from ..vehicle.actuator import FieldActuator
+    from ..vehicle.device import WANG2021_DEVICE
+
+    lo, hi = setup["field_range_T"]
+    hi = values.get("field_max", hi)
+    device = WANG2021_DEVICE
+    dkw = {k: values[k] for k in ("layers", "layer_area", "parallel_stiffness") if k in values}
+    if dkw:
+        if "layers" in dkw:
+            dkw["layers"] = 2 * max(1, int(round(dkw["layers"] / 2)))  # two stacks
+        device = MSRubberDevice(**{**{k: getattr(WANG2021_DEVICE, k) for k in ("layers", "stacks", "layer_thickness",
+                                                                              "layer_area", "parallel_stiffness",
+                                                                              "damping")}, **dkw})
+    vehicle = setup["vehicle"]
+    model = vehicle
+    if vehicle != "quarter":
+        from ..vehicle.model import load_vehicle
+
+        model = load_vehicle(vehicle)
+    K, lqr = wang2021.HINF_K, None
+    alpha, beta = values.get("alpha", wang2021.HINF_ALPHA), values.get("beta", wang2021.HINF_BETA)
+    dev_json = json.dumps({k: getattr(device, k) for k in ("layers", "stacks", "layer_thickness", "layer_area",
+                                                           "parallel_stiffness", "damping")}) if dkw else ""
+    if strategy in ("hinf", "active"):
+        K = _gain(json.dumps(vehicle, sort_keys=True), float(alpha), float(beta), int(setup["design_seed"]), dev_json)
+    if strategy == "lqr":
+        lqr = lqr_gain_for(model, alpha, beta, values.get("rho", 1.0))
+    constants = {}
+    for key, name in (("c_sky", "c_sky"), ("c_ground", "c_ground"), ("hybrid_alpha", "hybrid_alpha"),
+                      ("field_T", "passive_field"), ("field_on_T", "skyhook_field")):
+        if key in values:
+            constants[name] = float(values[key])
+    act = FieldActuator(**setup.get("actuator", {}))
+    cs = ControlSetup(K=K, lqr_K=lqr, field_range_T=(lo, hi), force_mode=setup["force_mode"],
+                      inverse_method=setup["inverse_method"], actuator=act, seat=tuple(setup["seat"]),
+                      constants=constants)
+    return build_simulation(strategy, None, material=MSRubber(MSRubberParameters.from_dict(setup["params"])),
+                            vehicle=model, setup=cs, speed=setup["speed_kmh"] / 3.6, device=device)
+
+
+def _evaluate_task(payload) -> dict:
+    """Worker: one candidate on the setup's roads ``[first, last)``; ``{metric: [value per road]}``."""
+    setup, strategy, values, first, last = payload
+    roads = _roads(json.dumps({**setup, "extra": max(0, last - setup["realizations"])}, sort_keys=True))
+    from ..simulation import Simulation
+
+    sim = _simulation(setup, strategy, values)
+    out: dict[str, list] = {}
+    for left, right in roads[first:last]:
+        m = sim.measure(left) if isinstance(sim, Simulation) else sim.measure(left, right)
+        for k, v in m.items():
+            if k != "corners" and isinstance(v, (int, float)):
+                out.setdefault(k, []).append(float(v))
+    return out
+
+
+def _key(strategy: str, values: dict, first: int, last: int) -> str:
+    text = json.dumps([strategy, {k: repr(float(v)) for k, v in sorted(values.items())}, first, last])
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def evaluate(setup: EvaluationSetup, strategy: str, candidates: list[dict], *, workers: int | None = 1,
+             scheduler: str | None = None, out_dir=None, progress: bool = False, roads: tuple[int, int] | None = None,
+             desc: str = "evaluations") -> list[dict]:
+    """Each candidate (a mapping of constants) on the setup's roads: ``[{metric: numpy array}]``.
+
+    ``roads`` = ``(first, last)`` selects realisations (default all ``realizations``; realisations beyond
+    them are fresh roads of the same seed, for validation). With ``out_dir`` finished candidates are kept
+    and skipped on a new start.
+    """
+    first, last = roads or (0, int(setup.realizations))
+    cfg = setup.to_dict()
+    tasks, seen = [], {}
+    for c in candidates:
+        k = _key(strategy, c, first, last)
+        if k not in seen:
+            seen[k] = len(tasks)
+            tasks.append((k, (cfg, strategy, dict(c), first, last)))
+    res = run_tasks(_evaluate_task, tasks, out_dir=out_dir, config=cfg, workers=workers, scheduler=scheduler,
+                    progress=progress, desc=desc, runs_per_task=last - first, warmup=None)
+    return [{m: np.asarray(v) for m, v in res[_key(strategy, c, first, last)].items()} for c in candidates]
+
+
+def _stat(values: np.ndarray) -> dict:
+    from .montecarlo import _ci
+
+    if values.size < 2:
+        return {"mean": float(np.mean(values)), "ci95": None}
+    mean, _, ci = _ci(values)
+    return {"mean": mean, "ci95": ci}
+
+
+# ------------------------------------------------------------------------------------- tuning
+_CONSTRAINT = re.compile(r"^\s*([A-Za-z_]+)\s*<=\s*(?:([0-9.eE+\-]+)\s*\*\s*)?([A-Za-z0-9_.+\-]+)\s*$")
+
+
+def parse_constraint(text: str) -> tuple[str, float | None, str | None, float]:
+    """``"METRIC<=VALUE"``, ``"METRIC<=STRATEGY"`` or ``"METRIC<=FACTOR*STRATEGY"``: ``(metric, value,
+    strategy, factor)`` (the bound is ``value``, or ``factor`` times the strategy's mean at its defaults)."""
+    m = _CONSTRAINT.match(text)
+    if not m:
+        raise InputError(f"constraint {text!r}: write METRIC<=VALUE, METRIC<=STRATEGY or METRIC<=FACTOR*STRATEGY, "
+                         "e.g. suspension_deflection<=passive-off")
+    metric, factor, rhs = _metric(m.group(1)), m.group(2), m.group(3)
+    try:
+        value = float(rhs)
+    except ValueError:
+        value = None
+    if value is not None:
+        if factor is not None or not math.isfinite(value):
+            raise InputError(f"constraint {text!r}: the bound must be a finite number or [FACTOR*]STRATEGY")
+        return metric, value, None, 1.0
+    if rhs not in ALL_STRATEGIES:
+        raise InputError(f"constraint {text!r}: {rhs!r} is neither a number nor a strategy ({', '.join(ALL_STRATEGIES)})")
+    f = 1.0 if factor is None else float(factor)
+    if not (math.isfinite(f) and f > 0):
+        raise InputError(f"constraint {text!r}: the factor must be > 0")
+    return metric, None, rhs, f
+
+
+@dataclass
+class TuneResult:
+    """The tuned constants of one strategy; see :meth:`to_dict` (the ``tune --json`` object)."""
+
+    strategy: str
+    objective_metric: str
+    parameters: dict
+    objective: dict
+    constraints: dict
+    baseline: dict
+    evaluations: int
+    history: list
+    variables: tuple
+    setup: EvaluationSetup
+    validation: dict | None = None
+    compute_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        out = {"strategy": self.strategy, "metric": self.objective_metric, "parameters": self.parameters,
+               "objective": self.objective, "constraints": self.constraints, "baseline": self.baseline,
+               "evaluations": self.evaluations, "realizations": int(self.setup.realizations), "seed": self.setup.seed,
+               "variables": [v.to_dict() for v in self.variables], "compute_time_s": self.compute_time_s}
+        if self.validation is not None:
+            out["validation"] = self.validation
+        return out
+
+    def summary(self) -> str:
+        o, b = self.objective, self.baseline["objective"]
+        lines = [f"{self.strategy}: {self.objective_metric} {o['mean']:.5g} (default constants {b['mean']:.5g}; "
+                 f"{100 * (o['mean'] / b['mean'] - 1):+.1f} %) after {self.evaluations} evaluations on "
+                 f"{self.setup.realizations} roads",
+                 "  " + ", ".join(f"{k} = {v:.5g}" for k, v in self.parameters.items())]
+        for text, c in self.constraints.items():
+            lines.append(f"  {text}: {c['mean']:.5g} <= {c['bound']:.5g}: {'yes' if c['satisfied'] else 'NO'}")
+        if self.validation is not None:
+            v = self.validation
+            lines.append(f"  fresh roads ({v['realizations']}): tuned {v['objective']['mean']:.5g}, default "
+                         f"{v['baseline']['mean']:.5g}")
+        return "\n".join(lines)
+
+    def write(self, out_dir) -> None:
+        """tune.json and history.csv (every evaluated candidate with its objective and feasibility)."""
+        d = ensure_dir(out_dir)
+        atomic_write_text(d / "tune.json", json.dumps(self.to_dict(), indent=2) + "\n")
+        names = [v.name for v in self.variables]
+        lines = [",".join(["evaluation", *names, "objective_mean", "feasible"])]
+        for i, h in enumerate(self.history):
+            lines.append(",".join([str(i), *(repr(h["parameters"][n]) for n in names), repr(h["objective"]),
+                                   str(h["feasible"]).lower()]))
+        atomic_write_text(d / "history.csv", "\n".join(lines) + "\n")
+
+
+class _BatchMap:
+    """A map-like callable for differential evolution: it evaluates a whole population in one
+    :func:`evaluate` call (processes, Dask, resumable), then returns the objective of each member."""
+
+    def __init__(self, score):
+        self.score = score
+
+    def __call__(self, func, xs):
+        xs = [np.asarray(x, dtype=float) for x in xs]
+        self.score.prefetch(xs)
+        return [func(x) for x in xs]
+
+
+class _Score:
+    """Penalised objective over the candidates' metrics (feasible candidates always score below
+    infeasible ones)."""
+
+    def __init__(self, setup, strategy, variables, metric, bounds, run, big):
+        self.setup, self.strategy, self.variables, self.metric = setup, strategy, variables, metric
+        self.bounds, self.run, self.big = bounds, run, big
+        self.cache: dict[bytes, tuple] = {}
+        self.history: list = []
+
+    def values(self, x) -> dict:
+        return {v.name: v.to_value(u) for v, u in zip(self.variables, x)}
+
+    def prefetch(self, xs) -> None:
+        todo = [x for x in xs if x.tobytes() not in self.cache]
+        if not todo:
+            return
+        res = self.run([self.values(x) for x in todo])
+        for x, r in zip(todo, res):
+            obj = float(np.mean(r[self.metric]))
+            viol = sum(max(0.0, float(np.mean(r[m])) - b) / max(abs(b), 1e-300) for m, b in self.bounds)
+            score = obj if viol == 0.0 else self.big * (1.0 + viol)
+            self.cache[x.tobytes()] = (score, r)
+            self.history.append({"parameters": self.values(x), "objective": obj, "feasible": viol == 0.0,
+                                 "metrics": r})
+
+    def __call__(self, x) -> float:
+        x = np.asarray(x, dtype=float)
+        self.prefetch([x])
+        return self.cache[x.tobytes()][0]
+
+
+def minimise(run, variables, metric: str, bounds=(), *, evaluations: int = 200, seed: int = 0,
+             scale: float = 1.0):
+    """The optimiser of :func:`tune`, on any batch evaluation ``run(list of {name: value}) -> list of
+    {metric: values}``: minimise the mean of ``metric`` subject to ``mean(m) <= bound`` for each
+    ``(m, bound)`` of ``bounds``, over ``variables`` (:class:`Tunable`).
+
+    scipy's differential evolution with a budget of about ``evaluations`` candidates, seeded, with the
+    variables' defaults in the first population; an infeasible candidate scores ``1e3 (scale + 1)`` times
+    one plus its relative violation, above every feasible one. Returns ``(best, score)``: the best
+    feasible evaluation ``{"parameters", "objective", "feasible"}`` (the least infeasible if none is) and
+    the score object, whose ``history`` lists every evaluation in order and ``cache`` their metrics.
+    """
+    from scipy.optimize import differential_evolution
+
+    n = len(variables)
+    score = _Score(None, None, variables, metric, list(bounds), run, 1e3 * (scale + 1.0))
+    pop = max(5 * n, min(15 * n, int(evaluations) // 6))
+    per_member = max(1, -(-pop // n))  # scipy's popsize is per variable
+    maxiter = max(1, int(evaluations) // (per_member * n) - 1)
+    x0 = np.array([v.to_search(v.default) for v in variables])
+    differential_evolution(score, [(v.lower(), v.upper()) for v in variables], popsize=per_member, maxiter=maxiter,
+                           seed=seed, polish=False, init="latinhypercube", x0=x0, updating="deferred",
+                           workers=_BatchMap(score), tol=1e-8, atol=0.0)
+    feasible = [h for h in score.history if h["feasible"]]
+    best = min(feasible or score.history, key=lambda h: h["objective"])
+    return best, score
+
+
+def tune(strategy: str, objective: str, constraints=(), *, setup: EvaluationSetup | None = None,
+         evaluations: int = 200, validate: int = 0, workers: int | None = 1, scheduler: str | None = None,
+         out_dir=None, progress: bool = False) -> TuneResult:
+    """Minimise the mean of ``objective`` over the setup's roads by the strategy's constants.
+
+    ``constraints``: strings for :func:`parse_constraint`. ``evaluations``: the budget of candidates
+    (differential evolution, scipy; the default constants are in the first population).
+    ``validate``: fresh roads (realisations after the tuning ones) on which the tuned and the default
+    constants are compared too.
+
+    Raises
+    ------
+    InputError
+        For a strategy without free constants, an unknown metric, a malformed constraint, or a budget
+        too small for the number of constants.
+    """
+    t0 = time.perf_counter()
+    setup = setup or EvaluationSetup()
+    metric = _metric(objective)
+    variables = _check_variables(strategy, (), setup)
+    if not variables:
+        raise InputError(f"strategy {strategy!r} has no free constant to tune "
+                         f"(tunable: {', '.join(s for s in ALL_STRATEGIES if TUNABLE[s])})")
+    n = len(variables)
+    if isinstance(evaluations, bool) or int(evaluations) != evaluations or evaluations < 5 * n:
+        raise InputError(f"evaluations = {evaluations!r} must be an integer >= {5 * n} (5 per constant)")
+    if isinstance(validate, bool) or int(validate) != validate or not 0 <= validate <= MAX_REALIZATIONS:
+        raise InputError(f"validate = {validate!r} must be an integer >= 0")
+    cons = [(text, *parse_constraint(text)) for text in constraints]
+    R = int(setup.realizations)
+    steps = check_record(setup.duration, setup.dt)
+    check_job(int(evaluations) * R, steps, realizations=R)
+    parts = None if out_dir is None else Path(out_dir) / "evaluations"
+
+    def run(cands, roads=None, desc="tune"):
+        return evaluate(setup, strategy, cands, workers=workers, scheduler=scheduler, out_dir=parts,
+                        progress=progress, roads=roads, desc=desc)
+
+    defaults = {v.name: v.default for v in variables}
+    base = run([defaults], desc="baseline")[0]
+    bounds, cons_out = [], {}
+    ref = {}
+    for text, m, value, other, factor in cons:
+        if other is not None and other not in ref:
+            o_default = {t.name: t.default for t in tunables(other, setup.field_range_T)}
+            ref[other] = evaluate(setup, other, [o_default], workers=workers, scheduler=scheduler, out_dir=parts)[0]
+        bound = value if other is None else factor * float(np.mean(ref[other][m]))
+        bounds.append((m, bound))
+        cons_out[text] = {"metric": m, "bound": bound, "reference": other, "factor": factor}
+    best, score = minimise(run, variables, metric, bounds, evaluations=evaluations, seed=setup.seed,
+                           scale=abs(float(np.mean(base[metric]))))
+    r_best = best["metrics"]
+    for (text, c), (m, bound) in zip(cons_out.items(), bounds):
+        st = _stat(r_best[m])
+        c.update({"mean": st["mean"], "ci95": st["ci95"], "satisfied": bool(st["mean"] <= bound)})
+    validation = None
+    if validate:
+        fresh = run([best["parameters"], defaults], roads=(R, R + int(validate)), desc="validate")
+        validation = {"realizations": int(validate), "objective": _stat(fresh[0][metric]),
+                      "baseline": _stat(fresh[1][metric])}
+    return TuneResult(strategy, metric, dict(best["parameters"]), _stat(r_best[metric]), cons_out,
+                      {"parameters": defaults, "objective": _stat(base[metric])}, len(score.history), score.history,
+                      variables, setup, validation, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------------------------- Pareto fronts
+def non_dominated(F: np.ndarray) -> np.ndarray:
+    """Indices of the rows of ``F`` (to be minimised) that no other row dominates (duplicates keep one)."""
+    F = np.asarray(F, dtype=float)
+    keep = []
+    for i in range(F.shape[0]):
+        dominated = np.any(np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1))
+        duplicate = any(np.array_equal(F[i], F[j]) for j in keep)
+        if not dominated and not duplicate:
+            keep.append(i)
+    return np.array(keep, dtype=int)
+
+
+@dataclass
+class ExploreResult:
+    """Pareto fronts per strategy; see :meth:`to_dict` and :meth:`write`."""
+
+    objectives: tuple
+    design: tuple
+    fronts: dict
+    hypervolume: dict
+    reference: dict
+    setup: EvaluationSetup
+    evaluations: dict
+    variables: dict
+    compute_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"objectives": list(self.objectives), "design": list(self.design),
+                "strategies": {s: {"front": pts, "hypervolume": self.hypervolume[s], "evaluations": self.evaluations[s],
+                                   "variables": [v.to_dict() for v in self.variables[s]]}
+                               for s, pts in self.fronts.items()},
+                "reference_point": self.reference, "realizations": int(self.setup.realizations),
+                "seed": self.setup.seed, "compute_time_s": self.compute_time_s, "findings": self.findings()}
+
+    def findings(self) -> dict:
+        """How far the semi-active fronts move beyond the best passive mount, and how much of the ideal active
+        suspension's gain they reach, in hypervolume (normalised objectives, common reference point)."""
+        hv = self.hypervolume
+        passive = max([hv[s] for s in ("passive-on", "passive-off") if s in hv], default=None)
+        active = hv.get("active")
+        out = {"passive_hypervolume": passive, "active_hypervolume": active, "strategies": {}}
+        for s, v in hv.items():
+            if s in ("passive-on", "passive-off", "active"):
+                continue
+            d = {"hypervolume": v}
+            if passive is not None and passive > 0:
+                d["gain_over_passive_percent"] = 100 * (v / passive - 1)
+            if passive is not None and active is not None and active > passive:
+                d["share_of_active_gain_percent"] = 100 * (v - passive) / (active - passive)
+            out["strategies"][s] = d
+        first = self.objectives[0]
+        best = {s: min(p[first]["mean"] for p in pts) for s, pts in self.fronts.items()}
+        out["best_" + first] = best
+        return out
+
+    def write(self, out_dir) -> None:
+        """front.csv, front.png, explore.json and report.md."""
+        d = ensure_dir(out_dir)
+        names = sorted({v.name for vs in self.variables.values() for v in vs})
+        cols = ["strategy", *names] + [c for o in self.objectives for c in (o, f"{o}_ci95")]
+        lines = [",".join(cols)]
+        for s, pts in self.fronts.items():
+            for p in pts:
+                row = [s] + [repr(p["parameters"][n]) if n in p["parameters"] else "" for n in names]
+                for o in self.objectives:
+                    ci = p[o]["ci95"]
+                    row += [repr(p[o]["mean"]), "" if ci is None else repr((ci[1] - ci[0]) / 2)]
+                lines.append(",".join(row))
+        atomic_write_text(d / "front.csv", "\n".join(lines) + "\n")
+        atomic_write_text(d / "explore.json", json.dumps(self.to_dict(), indent=2) + "\n")
+        from ..plotting.experiments import plot_fronts
+
+        plot_fronts(self.fronts, self.objectives, d / "front.png")
+        atomic_write_text(d / "report.md", self.report_markdown())
+
+    def report_markdown(self) -> str:
+        f = self.findings()
+        o = self.objectives
+        L = ["# Pareto fronts", "",
+             f"Objectives (mean over {self.setup.realizations} random roads, Gq(n0) = {self.setup.gq:g} m³, "
+             f"{self.setup.speed_kmh:g} km/h, {self.setup.duration:g} s; the same roads for every point): "
+             + ", ".join(o) + ". " + (f"Device design variables: {', '.join(self.design)}." if self.design else
+                                      "The device is the paper's."), "",
+             "| strategy | points | hypervolume | gain over the best passive | share of the active gain | "
+             f"best {o[0]} |", "|---|---|---|---|---|---|"]
+        for s, pts in self.fronts.items():
+            st = f["strategies"].get(s, {})
+            g = st.get("gain_over_passive_percent")
+            a = st.get("share_of_active_gain_percent")
+            L.append(f"| {s} | {len(pts)} | {self.hypervolume[s]:.4g} | {'-' if g is None else f'{g:+.1f} %'} | "
+                     f"{'-' if a is None else f'{a:.0f} %'} | {f['best_' + o[0]][s]:.4g} |")
+        L += ["", "Hypervolume of each strategy's front in objectives divided by the largest value on any front "
+              f"(reference point {self.reference['point']}); a larger one is a better front.", ""]
+        semi = {s: v for s, v in f["strategies"].items() if "share_of_active_gain_percent" in v}
+        if semi:
+            best = max(semi, key=lambda s: semi[s]["hypervolume"])
+            v = semi[best]
+            L.append(f"**Answer.** The best semi-active MS-rubber front ({best}) moves the front "
+                     f"{v['gain_over_passive_percent']:+.1f} % in hypervolume beyond the best passive mount, and "
+                     f"reaches {v['share_of_active_gain_percent']:.0f} % of the ideal active suspension's gain.")
+        else:
+            L.append("**Answer.** Add a passive strategy and `active` to the strategies to compare the semi-active "
+                     "fronts with the passive envelope and the ideal active suspension.")
+        L += ["", "![front](front.png)", ""]
+        return "\n".join(L) + "\n"
+
+
+def explore(strategies=("passive-on", "skyhook-continuous", "hinf", "active"),
+            objectives=("weighted_body_acceleration", "dynamic_tire_load"), design=(), *,
+            setup: EvaluationSetup | None = None, population: int = 20, generations: int = 10,
+            workers: int | None = 1, scheduler: str | None = None, out_dir=None, progress: bool = False) -> ExploreResult:
+    """Each strategy's Pareto front over its constants (and the device ``design`` variables), by NSGA-II.
+
+    Every point is evaluated on the same roads. A strategy without variables (passive-off without design
+    variables) is one point. The front is the non-dominated set of every evaluated point of the strategy.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.indicators.hv import HV
+    from pymoo.optimize import minimize
+
+    t0 = time.perf_counter()
+    setup = setup or EvaluationSetup()
+    objs = tuple(dict.fromkeys(_metric(o) for o in objectives))
+    if len(objs) < 2:
+        raise InputError(f"objectives = {','.join(objectives)}: a front needs at least two different metrics")
+    if not strategies:
+        raise InputError("no strategy given")
+    for name, v in (("population", population), ("generations", generations)):
+        if isinstance(v, bool) or int(v) != v or v < (4 if name == "population" else 1):
+            raise InputError(f"{name} = {v!r} must be an integer >= {4 if name == 'population' else 1}")
+    steps = check_record(setup.duration, setup.dt)
+    check_job(int(population) * (int(generations) + 1) * len(strategies) * int(setup.realizations), steps,
+              realizations=int(setup.realizations))
+    parts = None if out_dir is None else Path(out_dir) / "evaluations"
+    fronts, evals, variables = {}, {}, {}
+    for s in strategies:
+        vs = _check_variables(s, design, setup)
+        variables[s] = vs
+        archive: list = []
+
+        def run(cands, s=s):
+            res = evaluate(setup, s, cands, workers=workers, scheduler=scheduler, out_dir=parts, progress=progress,
+                           desc=f"explore {s}")
+            archive.extend(zip(cands, res))
+            return np.array([[float(np.mean(r[o])) for o in objs] for r in res])
+
+        if not vs:
+            run([{}])
+        else:
+            class _Problem(Problem):
+                def __init__(self):
+                    super().__init__(n_var=len(vs), n_obj=len(objs), xl=np.array([v.lower() for v in vs]),
+                                     xu=np.array([v.upper() for v in vs]))
+
+                def _evaluate(self, X, out, *args, **kwargs):
+                    out["F"] = run([{v.name: v.to_value(u) for v, u in zip(vs, x)} for x in X])
+
+            minimize(_Problem(), NSGA2(pop_size=int(population)), ("n_gen", int(generations)), seed=setup.seed,
+                     verbose=False)
+        F = np.array([[float(np.mean(r[o])) for o in objs] for _, r in archive])
+        idx = non_dominated(F)
+        fronts[s] = [{"parameters": dict(archive[i][0]), **{o: _stat(archive[i][1][o]) for o in objs}}
+                     for i in sorted(idx, key=lambda i: tuple(F[i]))]
+        evals[s] = len(archive)
+    allF = np.array([[p[o]["mean"] for o in objs] for pts in fronts.values() for p in pts])
+    scale = np.where(allF.max(axis=0) > 0, allF.max(axis=0), 1.0)
+    ref_point = np.full(len(objs), 1.1)
+    hv = HV(ref_point=ref_point)
+    hvs = {s: float(hv(np.array([[p[o]["mean"] for o in objs] for p in pts]) / scale)) for s, pts in fronts.items()}
+    reference = {"scale": dict(zip(objs, scale.tolist())), "point": ref_point.tolist()}
+    return ExploreResult(objs, tuple(design), fronts, hvs, reference, setup, evals, variables,
+                         time.perf_counter() - t0)
