@@ -136,6 +136,9 @@ def test_reproduce_writes_the_report(tmp_path):
         assert val[("full", "bump", s, "roll_acceleration")] < 1e-9
         assert val[("full", "random", s, "roll_acceleration")] > 1e-3
     assert "Monte Carlo ranking" in report and "tau_B = 20 ms" in report
+    # the illustrative controllers are tuned, and the report says so; the front of the paper's car
+    assert "### Tuned constants" in report and "use these tuned constants" in report
+    assert "### Pareto front" in report and (out / "fig_front.png").exists() and (out / "front" / "front.csv").exists()
     hinf = json.loads((out / "hinf.json").read_text())
     assert hinf["gamma"] <= 8.441
     # what the report says: Table 1's rows are the API's runs (bump, 5 s, the published gain), and each

@@ -143,7 +143,8 @@ class EvaluationSetup:
     ``vehicle`` is ``"quarter"`` (the paper's car), ``"half"``, ``"full"`` or a vehicle file's mapping;
     ``params`` the material parameters (a mapping; default the paper's round 3). Roads: ``realizations``
     random roads of Gq(n0) = ``gq`` [m^3] at ``speed_kmh`` for ``duration`` [s] with step ``dt`` [s], the
-    roads of ``msrubber montecarlo --seed seed``.
+    roads of ``msrubber montecarlo --seed seed``. ``gain``: the hinf/active gain when a candidate does not
+    set the weights alpha, beta (default: a design for the default weights).
     """
 
     vehicle: object = "quarter"
@@ -161,6 +162,7 @@ class EvaluationSetup:
     actuator: dict = field(default_factory=dict)
     seat: tuple = (0.0, 0.0)
     design_seed: int = 0
+    gain: object = None
 
     def __post_init__(self):
         if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations or \
@@ -191,6 +193,10 @@ class EvaluationSetup:
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["field_range_T"], d["seat"] = list(self.field_range_T), list(self.seat)
+        if self.gain is None:
+            del d["gain"]  # the job hash of a setup without a gain stays as it was
+        else:
+            d["gain"] = np.asarray(self.gain, dtype=float).tolist()
         return d
 
 
@@ -246,10 +252,35 @@ def _gain(vehicle_json: str, alpha: float, beta: float, seed: int, device_json: 
     return design_gain(vehicle, "design", alpha=alpha, beta=beta, seed=seed, quick=True, device=device).K
 
 
+#: tunable name -> keyword of :class:`~msrubber.study.build.ControlSetup`'s ``constants``
+_CONSTANT_NAMES = {"c_sky": "c_sky", "c_ground": "c_ground", "hybrid_alpha": "hybrid_alpha", "field_T": "passive_field",
+                   "field_on_T": "skyhook_field"}
+
+
+def strategy_setup(strategy: str, values: dict, base, vehicle="quarter", design_seed: int = 0, device=None):
+    """``base`` (a :class:`~msrubber.study.build.ControlSetup`) with a strategy's tuned constants: the
+    constants of the law, an LQR gain for lqr's weights, a redesigned gain for hinf/active's weights
+    (:data:`~msrubber.study.build.QUICK_DESIGN`). ``values`` maps tunable names to values; ``vehicle`` is
+    ``"quarter"``, ``"half"``, ``"full"`` or a vehicle file's mapping."""
+    constants = {_CONSTANT_NAMES[k]: float(v) for k, v in values.items() if k in _CONSTANT_NAMES}
+    out = replace(base, constants=constants)
+    alpha, beta = values.get("alpha", wang2021.HINF_ALPHA), values.get("beta", wang2021.HINF_BETA)
+    if strategy in ("hinf", "active") and ("alpha" in values or "beta" in values):
+        dev_json = "" if device is None else json.dumps({k: getattr(device, k) for k in (
+            "layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")})
+        out = replace(out, K=_gain(json.dumps(vehicle, sort_keys=True), float(alpha), float(beta), int(design_seed),
+                                   dev_json))
+    if strategy == "lqr":
+        from ..study.build import lqr_gain_for
+
+        out = replace(out, lqr_K=lqr_gain_for(vehicle, alpha, beta, values.get("rho", 1.0)))
+    return out
+
+
 def _simulation(setup: dict, strategy: str, values: dict):
     """The simulation of one candidate (``values``: tunables and design variables by name)."""
     from ..materials import MSRubber, MSRubberParameters
-    from ..study.build import ControlSetup, build_simulation, lqr_gain_for
+    from ..study.build import ControlSetup, build_simulation
     from ..vehicle import MSRubberDevice
     from ..vehicle.actuator import FieldActuator
     from ..vehicle.device import WANG2021_DEVICE
@@ -270,30 +301,31 @@ def _simulation(setup: dict, strategy: str, values: dict):
         from ..vehicle.model import load_vehicle
 
         model = load_vehicle(vehicle)
-    K, lqr = wang2021.HINF_K, None
-    alpha, beta = values.get("alpha", wang2021.HINF_ALPHA), values.get("beta", wang2021.HINF_BETA)
-    dev_json = json.dumps({k: getattr(device, k) for k in ("layers", "stacks", "layer_thickness", "layer_area",
-                                                           "parallel_stiffness", "damping")}) if dkw else ""
-    if strategy in ("hinf", "active"):
-        K = _gain(json.dumps(vehicle, sort_keys=True), float(alpha), float(beta), int(setup["design_seed"]), dev_json)
-    if strategy == "lqr":
-        lqr = lqr_gain_for(model, alpha, beta, values.get("rho", 1.0))
-    constants = {}
-    for key, name in (("c_sky", "c_sky"), ("c_ground", "c_ground"), ("hybrid_alpha", "hybrid_alpha"),
-                      ("field_T", "passive_field"), ("field_on_T", "skyhook_field")):
-        if key in values:
-            constants[name] = float(values[key])
-    act = FieldActuator(**setup.get("actuator", {}))
-    cs = ControlSetup(K=K, lqr_K=lqr, field_range_T=(lo, hi), force_mode=setup["force_mode"],
-                      inverse_method=setup["inverse_method"], actuator=act, seat=tuple(setup["seat"]),
-                      constants=constants)
+    K = setup.get("gain")
+    if strategy in ("hinf", "active") and K is None and "alpha" not in values and "beta" not in values:
+        values = {**values, "alpha": wang2021.HINF_ALPHA, "beta": wang2021.HINF_BETA}  # a design for the defaults
+    base = ControlSetup(K=wang2021.HINF_K if K is None else K, field_range_T=(lo, hi), force_mode=setup["force_mode"],
+                        inverse_method=setup["inverse_method"], actuator=FieldActuator(**setup.get("actuator", {})),
+                        seat=tuple(setup["seat"]))
+    cs = strategy_setup(strategy, values, base, vehicle, int(setup["design_seed"]), device if dkw else None)
     return build_simulation(strategy, None, material=MSRubber(MSRubberParameters.from_dict(setup["params"])),
                             vehicle=model, setup=cs, speed=setup["speed_kmh"] / 3.6, device=device)
 
 
 def _evaluate_task(payload) -> dict:
-    """Worker: one candidate on the setup's roads ``[first, last)``; ``{metric: [value per road]}``."""
-    setup, strategy, values, first, last = payload
+    """Worker: one candidate on the setup's roads ``[first, last)``; ``{metric: [value per road]}``, or
+    ``{"failed": reason}`` for a candidate that cannot be built or run (an LQR weight without a Riccati
+    solution, a gain that does not stabilise, Newton that does not converge): a search treats it as
+    infeasible instead of stopping. The reason is plain text, so that it crosses process boundaries."""
+    try:
+        return _evaluate_candidate(*payload)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any failure of one candidate (slycot's errors do not pickle)
+        return {"failed": f"{type(exc).__name__}: {exc}"}
+
+
+def _evaluate_candidate(setup, strategy, values, first, last) -> dict:
     roads = _roads(json.dumps({**setup, "extra": max(0, last - setup["realizations"])}, sort_keys=True))
     from ..simulation import Simulation
 
@@ -331,7 +363,16 @@ def evaluate(setup: EvaluationSetup, strategy: str, candidates: list[dict], *, w
             tasks.append((k, (cfg, strategy, dict(c), first, last)))
     res = run_tasks(_evaluate_task, tasks, out_dir=out_dir, config=cfg, workers=workers, scheduler=scheduler,
                     progress=progress, desc=desc, runs_per_task=last - first, warmup=None)
-    return [{m: np.asarray(v) for m, v in res[_key(strategy, c, first, last)].items()} for c in candidates]
+    out = []
+    for c in candidates:
+        r = res[_key(strategy, c, first, last)]
+        out.append({"failed": r["failed"]} if "failed" in r else {m: np.asarray(v) for m, v in r.items()})
+    return out
+
+
+def _failed(r: dict, what: str) -> None:
+    if "failed" in r:
+        raise InputError(f"{what} fail: {r['failed']}")
 
 
 def _stat(values: np.ndarray) -> dict:
@@ -455,6 +496,11 @@ class _Score:
             return
         res = self.run([self.values(x) for x in todo])
         for x, r in zip(todo, res):
+            if "failed" in r:  # worse than any infeasible candidate that runs
+                self.cache[x.tobytes()] = (self.big * 1e3, r)
+                self.history.append({"parameters": self.values(x), "objective": float("nan"), "feasible": False,
+                                     "metrics": r})
+                continue
             obj = float(np.mean(r[self.metric]))
             viol = sum(max(0.0, float(np.mean(r[m])) - b) / max(abs(b), 1e-300) for m, b in self.bounds)
             score = obj if viol == 0.0 else self.big * (1.0 + viol)
@@ -492,7 +538,10 @@ def minimise(run, variables, metric: str, bounds=(), *, evaluations: int = 200, 
                            seed=seed, polish=False, init="latinhypercube", x0=x0, updating="deferred",
                            workers=_BatchMap(score), tol=1e-8, atol=0.0)
     feasible = [h for h in score.history if h["feasible"]]
-    best = min(feasible or score.history, key=lambda h: h["objective"])
+    ran = [h for h in score.history if "failed" not in h["metrics"]]
+    if not ran:
+        raise InputError(f"every candidate failed; the first: {score.history[0]['metrics']['failed']}")
+    best = min(feasible or ran, key=lambda h: h["objective"])
     return best, score
 
 
@@ -536,12 +585,14 @@ def tune(strategy: str, objective: str, constraints=(), *, setup: EvaluationSetu
 
     defaults = {v.name: v.default for v in variables}
     base = run([defaults], desc="baseline")[0]
+    _failed(base, f"the default constants of {strategy}")
     bounds, cons_out = [], {}
     ref = {}
     for text, m, value, other, factor in cons:
         if other is not None and other not in ref:
             o_default = {t.name: t.default for t in tunables(other, setup.field_range_T)}
             ref[other] = evaluate(setup, other, [o_default], workers=workers, scheduler=scheduler, out_dir=parts)[0]
+            _failed(ref[other], f"the default constants of {other} (the constraint's reference)")
         bound = value if other is None else factor * float(np.mean(ref[other][m]))
         bounds.append((m, bound))
         cons_out[text] = {"metric": m, "bound": bound, "reference": other, "factor": factor}
@@ -554,6 +605,8 @@ def tune(strategy: str, objective: str, constraints=(), *, setup: EvaluationSetu
     validation = None
     if validate:
         fresh = run([best["parameters"], defaults], roads=(R, R + int(validate)), desc="validate")
+        for r in fresh:
+            _failed(r, f"{strategy} on the fresh roads")
         validation = {"realizations": int(validate), "objective": _stat(fresh[0][metric]),
                       "baseline": _stat(fresh[1][metric])}
     return TuneResult(strategy, metric, dict(best["parameters"]), _stat(r_best[metric]), cons_out,
@@ -702,12 +755,16 @@ def explore(strategies=("passive-on", "skyhook-continuous", "hinf", "active"),
         vs = _check_variables(s, design, setup)
         variables[s] = vs
         archive: list = []
+        failures: list = []
 
         def run(cands, s=s):
             res = evaluate(setup, s, cands, workers=workers, scheduler=scheduler, out_dir=parts, progress=progress,
                            desc=f"explore {s}")
-            archive.extend(zip(cands, res))
-            return np.array([[float(np.mean(r[o])) for o in objs] for r in res])
+            archive.extend((c, r) for c, r in zip(cands, res) if "failed" not in r)
+            failures.extend(r["failed"] for r in res if "failed" in r)
+            # a failed candidate is dominated by every other (NSGA-II needs finite objectives)
+            return np.array([[1e30] * len(objs) if "failed" in r else [float(np.mean(r[o])) for o in objs]
+                             for r in res])
 
         if not vs:
             run([{}])
@@ -722,6 +779,8 @@ def explore(strategies=("passive-on", "skyhook-continuous", "hinf", "active"),
 
             minimize(_Problem(), NSGA2(pop_size=int(population)), ("n_gen", int(generations)), seed=setup.seed,
                      verbose=False)
+        if not archive:
+            raise InputError(f"every point of {s} failed; the first: {failures[0]}")
         F = np.array([[float(np.mean(r[o])) for o in objs] for _, r in archive])
         idx = non_dominated(F)
         fronts[s] = [{"parameters": dict(archive[i][0]), **{o: _stat(archive[i][1][o]) for o in objs}}

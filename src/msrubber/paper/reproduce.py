@@ -168,36 +168,87 @@ BEYOND_METRICS = ("body_acceleration", "weighted_body_acceleration", "suspension
                   "dynamic_tire_load")
 
 
-def _beyond(K, seed, force_mode, inverse_method, mc_realizations):
-    """Every controller on both roads (with comfort metrics and coil energy), the actuator-lag sweep, and a
-    Monte Carlo ranking of all strategies on the random road."""
+#: the controllers whose constants the report tunes (their defaults are illustrative, not the paper's),
+#: with the budget of each tuning, and the tuning's objective and constraint
+TUNED = {"skyhook-continuous": 40, "groundhook": 40, "hybrid": 60, "lqr": 60}
+TUNE_OBJECTIVE = "weighted_body_acceleration"
+TUNE_CONSTRAINT = "suspension_deflection<=passive-off"
+TUNE_ROADS = 8
+#: the strategies and the search of the report's Pareto front
+FRONT_STRATEGIES = ("passive-on", "skyhook-continuous", "hinf", "active")
+FRONT_OBJECTIVES = ("weighted_body_acceleration", "dynamic_tire_load")
+FRONT_SEARCH = {"realizations": 4, "population": 8, "generations": 3}
+
+
+def _tuning(K, seed, force_mode, inverse_method):
+    """The illustrative controllers tuned on the paper's random road (common random roads, the published or
+    designed gain for hinf and active), each checked on as many fresh roads."""
     import os
 
+    from ..experiments.tuning import EvaluationSetup, tune
+
+    setup = EvaluationSetup(realizations=TUNE_ROADS, seed=seed, gain=list(np.ravel(K)), force_mode=force_mode,
+                            inverse_method=inverse_method)
+    return {s: tune(s, TUNE_OBJECTIVE, [TUNE_CONSTRAINT], setup=setup, evaluations=n, validate=TUNE_ROADS,
+                    workers=os.cpu_count() or 1) for s, n in TUNED.items()}
+
+
+def _front(K, seed, force_mode, inverse_method):
+    import os
+
+    from ..experiments.tuning import EvaluationSetup, explore
+
+    setup = EvaluationSetup(realizations=FRONT_SEARCH["realizations"], seed=seed, force_mode=force_mode,
+                            inverse_method=inverse_method)
+    return explore(FRONT_STRATEGIES, FRONT_OBJECTIVES, setup=setup, population=FRONT_SEARCH["population"],
+                   generations=FRONT_SEARCH["generations"], workers=os.cpu_count() or 1)
+
+
+def _beyond(K, seed, force_mode, inverse_method, mc_realizations):
+    """Every controller on both roads (with comfort metrics and coil energy), the actuator-lag sweep, and a
+    Monte Carlo ranking of all strategies on the random road; the illustrative controllers with their tuned
+    constants (:func:`_tuning`); and the Pareto front of the paper's car on the paper's random road."""
+    import os
+    from types import SimpleNamespace
+
     from ..control.strategies import ALL_STRATEGIES
-    from ..experiments import MonteCarloConfig, run_montecarlo
+    from ..experiments.montecarlo import summarize
+    from ..experiments.tuning import EvaluationSetup, evaluate, strategy_setup
     from ..vehicle.actuator import FieldActuator
 
     material = _paper_material()
-    lqr = lqr_gain_for("quarter")
-    setup = ControlSetup(K=tuple(np.ravel(K)), lqr_K=lqr, force_mode=force_mode, inverse_method=inverse_method)
+    tuned = _tuning(K, seed, force_mode, inverse_method)
+    values = {s: t.parameters for s, t in tuned.items()}
+    base = ControlSetup(K=tuple(np.ravel(K)), force_mode=force_mode, inverse_method=inverse_method)
+    setups = {s: strategy_setup(s, values.get(s, {}), base) for s in ALL_STRATEGIES}
     roads = {"bump": paper_bump(), "random": paper_random_road(seed)}
     table = {}
     for rname, road in roads.items():
-        runs = run_strategies(ALL_STRATEGIES, road, material=material, setup=setup)
-        table[rname] = {s: {**r.rms, "vdv": r.vdv, "coil_energy_J": r.coil_energy} for s, r in runs.items()}
+        table[rname] = {}
+        for s in ALL_STRATEGIES:
+            r = run_strategies((s,), road, material=material, setup=setups[s])[s]
+            table[rname][s] = {**r.rms, "vdv": r.vdv, "coil_energy_J": r.coil_energy}
     lag = {}
     for s in LAG_STRATEGIES:
         lag[s] = {}
         for tau in TAU_SWEEP:
             r = run_strategies((s,), roads["random"], material=material,
-                               setup=replace(setup, actuator=FieldActuator(tau_B=tau)))[s]
+                               setup=replace(setups[s], actuator=FieldActuator(tau_B=tau)))[s]
             lag[s][tau] = {**r.rms, "coil_energy_J": r.coil_energy}
     mc = None
-    if mc_realizations >= 2:
-        mc = run_montecarlo(MonteCarloConfig(strategies=ALL_STRATEGIES, realizations=mc_realizations, seed=seed, K=K,
-                                             force_mode=force_mode, inverse_method=inverse_method, lqr_K=tuple(lqr)),
-                            workers=os.cpu_count() or 1, progress=False)
-    return {"table": table, "lag": lag, "mc": mc, "vehicles": vehicle_cases(K, seed, force_mode, inverse_method)}
+    if mc_realizations >= 2:  # the roads of `msrubber montecarlo --seed`, every strategy with its tuned constants
+        ev = EvaluationSetup(realizations=mc_realizations, seed=seed, gain=list(np.ravel(K)), force_mode=force_mode,
+                             inverse_method=inverse_method)
+        res = {s: evaluate(ev, s, [values.get(s, {})], workers=os.cpu_count() or 1)[0] for s in ALL_STRATEGIES}
+        for s, r in res.items():
+            if "failed" in r:
+                raise InputError(f"the Monte Carlo ranking: {s} failed: {r['failed']}")
+        per = [{"key": [i], "metrics": {s: {m: float(v[i]) for m, v in res[s].items()} for s in ALL_STRATEGIES}}
+               for i in range(mc_realizations)]
+        summary, paired = summarize(per, list(ALL_STRATEGIES))
+        mc = SimpleNamespace(per_realisation=per, summary=summary, paired=paired)
+    return {"table": table, "lag": lag, "mc": mc, "tuned": tuned, "front": _front(K, seed, force_mode, inverse_method),
+            "vehicles": vehicle_cases(K, seed, force_mode, inverse_method)}
 
 
 VEHICLE_METRICS = ("body_acceleration", "weighted_body_acceleration", "pitch_acceleration", "roll_acceleration",
@@ -501,6 +552,7 @@ def write(rep: Reproduction, out_dir) -> dict:
               "Comfort is the ISO 2631-1 Wk-weighted RMS body acceleration a_w and the VDV; road holding is the RMS "
               "dynamic tire load relative to the static wheel load. The coil energy uses P = R i^2 with i = B / (0.25 "
               "T/A) and R = 4 ohm (illustrative, docs A1).", ""]
+        L += _tuning_section(beyond["tuned"])
         for road in ("bump", "random"):
             L += [f"### {road}: every strategy", "",
                   "| strategy | body acc. RMS | a_w (Wk) | VDV | susp. defl. | tire defl. | dyn. tire load | coil energy [J] |",
@@ -546,6 +598,8 @@ def write(rep: Reproduction, out_dir) -> dict:
                   if not (mc.paired.get(f"{a} - {b}") or mc.paired.get(f"{b} - {a}"))["body_acceleration"]["significant"]]
             L += ["", "Neighbours in this ranking whose paired difference is not significant: " +
                   (", ".join(ns) if ns else "none") + ".", ""]
+    if beyond and beyond.get("front") is not None:
+        L += _front_section(beyond["front"], d)
     if beyond and beyond.get("vehicles"):
         L += _vehicle_section(beyond["vehicles"], rep.K_used, d)
     # 7 interpretations
@@ -563,6 +617,49 @@ def write(rep: Reproduction, out_dir) -> dict:
                         "figures": sorted(str(p) for p in d.glob("*.png"))},
             "deviations_over_25_percent": n_dev, "deviations_explained": n_expl,
             "claims": len(cl_rows), "claims_hold": int(sum(r["holds"] for r in cl_rows))}
+
+
+def _tuning_section(tuned: dict) -> list[str]:
+    L = ["### Tuned constants", "",
+         f"The constants of {', '.join(tuned)} are tuned here (`msrubber tune`): each minimises the mean "
+         f"{TUNE_OBJECTIVE} over {TUNE_ROADS} random roads of the paper's kind subject to {TUNE_CONSTRAINT} on the "
+         "same roads, and is checked on as many fresh roads. **The tables and the ranking below use these tuned "
+         "constants**; the paper's five strategies keep the paper's settings.", "",
+         "| strategy | tuned constants | a_w default | a_w tuned | fresh roads: default | fresh roads: tuned | "
+         "evaluations |", "|---|---|---|---|---|---|---|"]
+    for s, t in tuned.items():
+        pars = ", ".join(f"{k} = {v:.4g}" for k, v in t.parameters.items())
+        v = t.validation or {}
+        L.append(f"| {s} | {pars} | {_fmt(t.baseline['objective']['mean'])} | {_fmt(t.objective['mean'])} | "
+                 f"{_fmt(v.get('baseline', {}).get('mean'))} | {_fmt(v.get('objective', {}).get('mean'))} | "
+                 f"{t.evaluations} |")
+    return L + [""]
+
+
+def _front_section(front, d) -> list[str]:
+    from ..plotting.experiments import plot_fronts
+
+    plot_fronts(front.fronts, front.objectives, d / "fig_front.png",
+                title="Pareto fronts, the paper's car on the paper's random road")
+    front.write(d / "front")
+    f = front.findings()
+    L = ["### Pareto front: what MS rubber can buy", "",
+         f"Each strategy's front of {' and '.join(front.objectives)} (means over "
+         f"{front.setup.realizations} random roads of the paper's kind, the same for every point) over its "
+         f"constants, by NSGA-II ({FRONT_SEARCH['population']} x {FRONT_SEARCH['generations']} per strategy; "
+         "`msrubber explore`, tables in `front/`). Hypervolume on objectives divided by the largest value on any "
+         "front:", "", "| strategy | points | hypervolume | share of the active gain |", "|---|---|---|---|"]
+    for s, pts in front.fronts.items():
+        a = f["strategies"].get(s, {}).get("share_of_active_gain_percent")
+        L.append(f"| {s} | {len(pts)} | {front.hypervolume[s]:.4g} | {'-' if a is None else f'{a:.0f} %'} |")
+    semi = {s: v for s, v in f["strategies"].items() if "share_of_active_gain_percent" in v}
+    if semi:
+        best = max(semi, key=lambda s: semi[s]["hypervolume"])
+        v = semi[best]
+        L += ["", f"The best semi-active front ({best}) lies {v['gain_over_passive_percent']:+.1f} % in hypervolume "
+              f"beyond the passive mount at its best field, and reaches {v['share_of_active_gain_percent']:.0f} % of "
+              "the ideal active suspension's gain (a small search: a coarse front, not a converged one)."]
+    return L + ["", "![front](fig_front.png)", ""]
 
 
 def _vehicle_section(vehicles: dict, K, d) -> list[str]:
