@@ -401,3 +401,37 @@ def test_fuzz_study_run_refuses_before_work(text):
     except StudyError:
         code = run_case(["study", "run", "s.toml", "--out", "o", "-q"], {"s.toml": text})
         assert code == 2
+
+
+# ----------------------------------------------------------------------------------- tune and explore
+SEARCH_OPTS = (("--realizations", numbers(["1", "2", "0"])), ("--duration", numbers(["0.05", "0.1"])),
+               ("--seed", numbers(["0", "3"])), ("--speed-kmh", numbers(["60", "0"])), ("--gq", numbers(["64e-6", "0"])),
+               ("--b-upper", numbers(["0.83", "0.5", "9"])), ("--dt", numbers(["1e-3", "0"])))
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(opts=options(*SEARCH_OPTS, ("--evaluations", numbers(["5", "6", "2"])), ("--validate", numbers(["0", "1"]))),
+       strategy=st.sampled_from(["skyhook-continuous", "groundhook", "passive-on", "nope", "passive-off"]),
+       objective=st.sampled_from(["body_acceleration", "coil_energy", "comfort", ""]),
+       constraint=st.lists(st.sampled_from(["suspension_deflection<=passive-off", "x<=1", "tire_deflection<=0.01",
+                                            "body_acceleration<=2*nope", "dynamic_tire_load<=nan"]), max_size=2),
+       out=st.sampled_from([[], ["--out", "t"], ["--out", "/proc/t"]]), flags=st.lists(st.sampled_from(["--json"]),
+                                                                                     max_size=1))
+def test_fuzz_tune(opts, strategy, objective, constraint, out, flags):
+    args = ["tune", "--workers", "1", "--strategy", strategy, "--objective", objective, "--realizations", "1",
+            "--duration", "0.05", "--evaluations", "5", *opts, *out, *flags]
+    for c in constraint:
+        args += ["--constraint", c]
+    run_case(args)
+
+
+@settings(max_examples=30, **SETTINGS)
+@given(opts=options(*SEARCH_OPTS, ("--population", numbers(["4", "3"])), ("--generations", numbers(["1", "0"]))),
+       strategies=st.sampled_from(["passive-on,passive-off", "skyhook-continuous", "nope", "", "passive-off"]),
+       objectives=st.sampled_from(["body_acceleration,dynamic_tire_load", "body_acceleration", "x,y",
+                                   "coil_energy,suspension_deflection"]),
+       design=st.sampled_from([[], ["--design", "layers"], ["--design", "wings"], ["--design", "field_max,layer_area"]]),
+       out=st.sampled_from([["--out", "e"], ["--out", "/proc/e"]]))
+def test_fuzz_explore(opts, strategies, objectives, design, out):
+    run_case(["explore", "--workers", "1", "--strategies", strategies, "--objectives", objectives, "--realizations",
+              "1", "--duration", "0.05", "--population", "4", "--generations", "1", *opts, *design, *out])

@@ -40,7 +40,7 @@ class ModulusData:
 
     @property
     def complex_modulus(self) -> np.ndarray:
-        """G* rebuilt from |G*| and the loss factor: G' = |G*|/sqrt(1+eta^2), G'' = eta G' [Pa]."""
+        """G* rebuilt from ``|G*|`` and the loss factor: G' = ``|G*|``/sqrt(1+eta^2), G'' = eta G' [Pa]."""
         storage = self.magnitude / np.sqrt(1.0 + self.loss_factor**2)
         return storage + 1j * self.loss_factor * storage
 
@@ -51,7 +51,7 @@ def _fmt(v: float) -> str:
 
 def rows_to_csv(rows: Iterable[Mapping[str, float]], header_comment: str | None = None,
                 columns: tuple[str, ...] = MODULUS_COLUMNS) -> str:
-    """CSV text of ``rows`` with the schema's columns; ``header_comment`` lines are prefixed ``# ``."""
+    """CSV text of ``rows`` with the schema's columns; each line of ``header_comment`` is prefixed with "# "."""
     buf = io.StringIO()
     if header_comment:
         for line in header_comment.splitlines():

@@ -8,8 +8,8 @@ The paper's three rounds, then a joint refinement:
 3. B_s, delta1, delta2, delta3 on all data, round 2 fixed;
 4. (beyond the paper) all Maxwell-model parameters jointly on all data, from the round-3 result.
 
-Objective: Eq. (4), ``sum |G*_mea - G*_sim|^2`` over the complex modulus rebuilt from |G*| and the
-loss factor (``weighting="absolute"``); ``weighting="relative"`` divides each residual by |G*_mea|.
+Objective: Eq. (4), ``sum |G*_mea - G*_sim|^2`` over the complex modulus rebuilt from ``|G*|`` and the
+loss factor (``weighting="absolute"``); ``weighting="relative"`` divides each residual by ``|G*_mea|``.
 The model is the frequency-domain dynamic modulus (Eq. 3), so a fit takes seconds.
 
 Relative error (the paper quotes 2.769 % and 8.707 % without a definition); ours is
@@ -327,7 +327,7 @@ def fit_msrubber_least_squares(
     max_maxwell: int = 5,
     progress: Callable[[str], None] | None = None,
 ) -> FitResult:
-    """Identify the MS-rubber model from |G*| and loss-factor data (three rounds + joint refinement).
+    """Identify the MS-rubber model from ``|G*|`` and loss-factor data (three rounds + joint refinement).
 
     Parameters
     ----------
@@ -341,7 +341,7 @@ def fit_msrubber_least_squares(
     seed : int
         Seed of the random starts.
     weighting : {"absolute", "relative"}
-        ``"absolute"``: Eq. (4) as printed; ``"relative"``: residuals divided by |G*_mea|.
+        ``"absolute"``: Eq. (4) as printed; ``"relative"``: residuals divided by ``|G*_mea|``.
     joint : bool
         Run the joint refinement of all parameters (beyond the paper).
     staging : {"refit", "paper"}

@@ -1,4 +1,4 @@
-"""Synthetic rheometer data: the model's |G*| and loss factor on a grid, with seeded relative noise.
+"""Synthetic rheometer data: the model's ``|G*|`` and loss factor on a grid, with seeded relative noise.
 
 Used for the shipped data set (the paper's raw measurements are not published) and by
 ``msrubber synth-data``, so that users can test identifiability before they measure.
@@ -25,7 +25,7 @@ def synthesize_modulus_data(params: MSRubberParameters, strains=PAPER_GRID[0], f
                             viscoelastic: str = "maxwell") -> tuple[ModulusData, str]:
     """Model data on the grid ``strains x fields x frequencies`` with multiplicative Gaussian noise.
 
-    ``|G*| -> |G*| (1 + noise e1)``, ``loss factor -> loss factor (1 + noise e2)``, with e1, e2 ~ N(0, 1)
+    ``|G*| -> ``|G*|`` (1 + noise e1)``, ``loss factor -> loss factor (1 + noise e2)``, with e1, e2 ~ N(0, 1)
     independent, from ``numpy.random.default_rng(seed)``. Returns the data and a header text that says
     how it was made.
     """

@@ -136,7 +136,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, s
     neighbouring cells (to ``max(tol, 1e-4 (B_hi - B_lo))``, or 1e-3 when that point is a bound): a
     sign change met on the way (two roots inside one grid cell) is refined by Brent; otherwise the
     field of the closest stress is returned, flagged saturated unless that stress is within
-    ``REACH_RTOL`` (1e-5) of the target (a minimum of |g| that touches zero at a kink of tau(B)).
+    ``REACH_RTOL`` (1e-5) of the target (a minimum of ``|g|`` that touches zero at a kink of tau(B)).
     """
     m = n_grid if n_grid >= 2 else 2
     h = (B_hi - B_lo) / (m - 1)
@@ -319,7 +319,7 @@ def closed_loop_path(method, gammas, targets, dts, B_lo, B_hi, tol, n_grid, p, G
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def count_sign_changes(state, gamma, target, B_lo, B_hi, n, p, decay, gain, scratch):
-    """Sign changes of g on a dense grid of ``n`` fields, and the smallest |g| seen (for reachability)."""
+    """Sign changes of g on a dense grid of ``n`` fields, and the smallest ``|g|`` seen (for reachability)."""
     ve = maxwell_stress(state, gamma, decay, gain)
     count = 0
     g_prev = 0.0

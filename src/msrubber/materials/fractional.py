@@ -9,6 +9,7 @@
   It is first-order accurate and its cost grows as O(n^2) over n steps, since every step sums over
   the whole history.
 * Two bounded-cost options:
+
   - ``memory=L`` (short-memory principle, Podlubny 1999): only the last L terms are summed; cost
     O(n L), error that grows with the neglected tail (measured in ``benchmarks/bench_fractional.py``
     and in the tests).

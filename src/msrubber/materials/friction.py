@@ -1,6 +1,6 @@
 """Frequency-domain view of Berg's smooth friction element: its first-harmonic describing function.
 
-The time-domain element itself (Eq. 2 with reversal points) lives in :mod:`.kernels`. Here we use
+The time-domain element itself (Eq. 2 with reversal points) lives in :mod:`msrubber.materials.kernels`. Here we use
 the closed-form steady-state hysteresis loop of that element under a symmetric strain cycle
 ``gamma(t) = gamma0 sin(wt)`` and project it onto the first harmonic. The loop depends only on the
 strain path, so the describing function depends on the amplitude, not on the frequency.

@@ -1,6 +1,6 @@
 """The 1-D MS-rubber model: ``tau = mu_e(B) gamma + tau_ve + tau_f(B)`` (Wang et al. 2021, Sec. 2.2).
 
-:class:`MSRubber` is a thin, readable layer over the compiled kernels in :mod:`.kernels`, which are
+:class:`MSRubber` is a thin, readable layer over the compiled kernels in :mod:`msrubber.materials.kernels`, which are
 the single definition of the equations.
 
 References
@@ -143,7 +143,7 @@ class DynamicModulus:
 
     @property
     def magnitude(self) -> np.ndarray:
-        """|G*| [Pa]."""
+        """``|G*|`` [Pa]."""
         return np.abs(self.complex_modulus)
 
     @property
@@ -382,7 +382,7 @@ class MSRubber:
         cycles : int, optional
             Number of simulated periods for ``"time"``; by default enough for 14 relaxation times of
             the slowest Maxwell element (e^-14 ~ 1e-6), and at least 6; 12 for the fractional element
-            (its transient decays as a power of time; 1e-4 of |G*| after 12 periods).
+            (its transient decays as a power of time; 1e-4 of ``|G*|`` after 12 periods).
 
         Raises
         ------

@@ -1,4 +1,4 @@
-"""Figures 2-5 of the paper: |G*| and loss factor against frequency, one line per field."""
+"""Figures 2-5 of the paper: ``|G*|`` and loss factor against frequency, one line per field."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def _pyplot():
 
 
 def plot_modulus(model, strains, fields, frequencies, path, method="frequency", data=None, title=None):
-    """Draw the model's |G*| [Pa] and loss factor [-] against frequency [Hz] into a PNG file.
+    """Draw the model's ``|G*|`` [Pa] and loss factor [-] against frequency [Hz] into a PNG file.
 
     One column per strain amplitude, lines per field. ``data`` (a ``ModulusData``) adds measured dots.
     The file is written atomically.

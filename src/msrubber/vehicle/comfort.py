@@ -66,7 +66,7 @@ def wk_analog():
 
 
 def wk_magnitude(frequency_Hz):
-    """|Wk(j 2 pi f)| [-] of the analogue filter."""
+    """``|Wk(j 2 pi f)|`` [-] of the analogue filter."""
     num, den = wk_analog()
     _, h = signal.freqs(num, den, 2 * np.pi * np.asarray(frequency_Hz, dtype=float))
     return np.abs(h)
