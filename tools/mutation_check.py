@@ -181,8 +181,9 @@ MUTATIONS = [
     Mutation("study-road-key", "study/pipeline.py", 'return _hash({"road": spec, "params": params.to_dict(),',
              'return _hash({"road": spec["kind"], "params": params.to_dict(),',
              (I + "test_study.py::test_changing_one_road_reruns_only_that_road",)),
-    Mutation("tuning-penalty", "experiments/tuning.py", "score = obj if viol == 0.0 else self.big * (1.0 + viol)",
-             "score = obj", (U + "test_tuning.py::test_tuning_finds_the_exact_optimum_damping_of_a_linear_quarter_car",)),
+    Mutation("tuning-constraint-sign", "experiments/tuning.py", "max(0.0, float(np.mean(r[m])) - b)",
+             "max(0.0, b - float(np.mean(r[m])))",
+             (U + "test_tuning.py::test_tuning_finds_the_exact_optimum_damping_of_a_linear_quarter_car",)),
     Mutation("front-dominance", "experiments/tuning.py", "np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)",
              "np.all(F <= F[i], axis=1) & np.any(F <= F[i], axis=1)", (U + "test_tuning.py::test_non_dominated",)),
 ]
