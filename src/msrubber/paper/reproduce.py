@@ -350,16 +350,84 @@ def _fmt(v):
     return f"{v:.4g}"
 
 
+@dataclass
+class _Context:
+    """What the report's registered writers share: the run, the folder and the tables derived once."""
+
+    rep: Reproduction
+    d: Path
+    ours: dict
+    paper: dict
+    par_rows: list
+    dev_rows: list
+    cl_rows: list
+
+    def unpack(self):
+        rep = self.rep
+        return (rep, self.d, self.ours, self.paper, self.par_rows, self.dev_rows, self.cl_rows, rep.options["staging"],
+                rep.spread)
+
+    @property
+    def n_dev(self) -> int:
+        return sum(abs(r["ratio"] - 1) > TOL for r in self.dev_rows)
+
+    @property
+    def n_expl(self) -> int:
+        return sum(abs(r["ratio"] - 1) > TOL and r["explanation"].startswith("explained") for r in self.dev_rows)
+
+
+#: the writers of the figures and tables (files), and of the report's sections (Markdown lines), in order
+ARTIFACTS: list = []
+SECTIONS: list = []
+
+
+def _artifact(fn):
+    ARTIFACTS.append(fn)
+    return fn
+
+
+def _section(fn):
+    SECTIONS.append(fn)
+    return fn
+
+
 def write(rep: Reproduction, out_dir) -> dict:
     """Write report.md, the tables (CSV: Tables 1-2, parameters, deviations, claims), the figures (PNG) and the
-    time series into ``out_dir``; returns the output paths and the counts of ``reproduce --json``."""
+    time series into ``out_dir``; returns the output paths and the counts of ``reproduce --json``.
+
+    Every table and figure is one registered writer (:data:`ARTIFACTS`), every section of the report one
+    registered function (:data:`SECTIONS`)."""
+    d = ensure_dir(out_dir)
+    ensure_dir(d / "timeseries")
+    ours = _our_tables(rep.results)
+    paper = _paper_tables()
+    staging = rep.options["staging"]
+    c = _Context(rep, d, ours, paper, parameter_rows(rep.fit, staging),
+                 deviation_rows(ours, paper, rep.options["hypotheses"], rep.spread, rep.design, rep.paper_K_norm),
+                 claim_rows(rep, rep.options["hypotheses"]))
+    for fn in ARTIFACTS:
+        fn(c)
+    L = [line for fn in SECTIONS for line in fn(c)]
+    atomic_write_text(d / "report.md", "\n".join(L))
+    beyond = rep.options.get("beyond")
+    return {"outputs": {"report": str(d / "report.md"), "parameters": str(d / "parameters.csv"),
+                        "deviations": str(d / "deviations.csv"), "claims": str(d / "claims.csv"),
+                        "tables": [str(d / "table1_bump_rms.csv"), str(d / "table2_random_rms.csv")],
+                        "hinf": str(d / "hinf.json"),
+                        **({"vehicles": str(d / "vehicles.csv")} if beyond and beyond.get("vehicles") else {}),
+                        "figures": sorted(str(p) for p in d.glob("*.png"))},
+            "deviations_over_25_percent": c.n_dev, "deviations_explained": c.n_expl,
+            "claims": len(c.cl_rows), "claims_hold": int(sum(r["holds"] for r in c.cl_rows))}
+
+
+@_artifact
+def _figures(c: _Context) -> None:
+    """Figs. 2-5 (the fit), 6, 8 and 10-13, and the time series of the ten simulations."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
     from ..plotting import (plot_fields, plot_force_deflection, plot_frequency_responses, plot_inverse_check,
                             plot_responses)
 
-    d = ensure_dir(out_dir)
-    ensure_dir(d / "timeseries")
     figs = {}
-    # --- figures
     for p in rep.fit.plot(d):
         figs[p.name] = p
     plot_inverse_check(rep.inverse, d / "fig06_inverse_model.png")
@@ -386,9 +454,12 @@ def write(rep: Reproduction, out_dir) -> dict:
         for s, r in res.items():
             r.to_csv(d / "timeseries" / f"{road}_{s}.csv")
 
-    ours = _our_tables(rep.results)
-    paper = _paper_tables()
-    # --- tables as CSV
+
+
+@_artifact
+def _table_csvs(c: _Context) -> None:
+    """Tables 1-2 beside ours (CSV)."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
     for road, name in (("bump", "table1_bump_rms.csv"), ("random", "table2_random_rms.csv")):
         lines = ["strategy,metric,paper,ours,ratio,peak_ours"]
         for s in PAPER_STRATEGIES:
@@ -396,26 +467,45 @@ def write(rep: Reproduction, out_dir) -> dict:
                 pv, ov = paper[road][s][m], ours[road][s][m]
                 lines.append(f"{s},{m},{pv!r},{ov!r},{ov / pv!r},{rep.results[road][s].peak[m]!r}")
         atomic_write_text(d / name, "\n".join(lines) + "\n")
-    staging = rep.options["staging"]
-    par_rows = parameter_rows(rep.fit, staging)
-    dev_rows = deviation_rows(ours, paper, rep.options["hypotheses"], rep.spread, rep.design,
-                              rep.paper_K_norm)
-    cl_rows = claim_rows(rep, rep.options["hypotheses"])
+
+
+@_artifact
+def _check_csvs(c: _Context) -> None:
+    """parameters.csv, deviations.csv and claims.csv."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
     _write_csv(d / "parameters.csv", ("round", "parameter", "paper", "ours", "ratio", "ci95_low", "ci95_high"), par_rows)
     _write_csv(d / "deviations.csv", ("table", "road", "strategy", "metric", "paper", "ours", "ratio", "explanation",
                                       "hypothesis", "hypothesis_result"), dev_rows)
     _write_csv(d / "claims.csv", ("claim", "section", "holds", "evidence"), cl_rows)
+
+
+@_artifact
+def _hinf_json(c: _Context) -> None:
+    """hinf.json: the design, the published gain and the gain used."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
     hinf_out = {"gamma": rep.design.gamma, "K": rep.design.K.ravel().tolist(), "lmi_gamma": rep.design.lmi_gamma,
                 "lmi_K": rep.design.lmi_K.ravel().tolist(), "paper_gamma": ref.HINF["gamma"], "paper_K": list(ref.HINF["K"]),
                 "paper_K_norm": rep.paper_K_norm, "K_used_in_simulations": list(rep.K_used), "gain": rep.gain}
     atomic_write_text(d / "hinf.json", json.dumps(hinf_out, indent=2) + "\n")
 
-    # --- report
+
+
+@_section
+def _section_header(c: _Context) -> list[str]:
+    """Title, source and run time."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
     L = ["# msrubber reproduction of Wang et al. (2021)", "",
          f"{ref.SOURCE}. Generated by msrubber {__version__} with `msrubber reproduce` (seed {rep.options['seed']}). "
          f"Ratios are ours / paper; deviations above {int(TOL * 100)} % are marked **and explained**.", "",
          "Run time: " + ", ".join(f"{k} {v:.1f} s" for k, v in rep.timings.items()) + ".", ""]
-    # 1 fit
+    return L
+
+
+@_section
+def _section_fit(c: _Context) -> list[str]:
+    """1. Parameter identification (Sec. 2.2, Figs. 2-5)."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     L += ["## 1. Parameter identification (Sec. 2.2, Figs. 2-5)", "",
           "The paper's measurements are not published; the fit runs on the shipped synthetic data set, generated "
           "from the paper's round-2/3 parameters with 2 % noise. Recovering the paper's parameters is therefore a "
@@ -450,7 +540,14 @@ def write(rep: Reproduction, out_dir) -> dict:
     L += ["", "Our relative error is defined in docs F1; the paper does not define its own, and its data are real "
           "measurements, so the numbers are not comparable one to one.", "",
           "![fit, all fields](fit_all_fields.png)", "", "![fit, zero field](fit_zero_field.png)", ""]
-    # 2 inverse
+    return L
+
+
+@_section
+def _section_inverse(c: _Context) -> list[str]:
+    """2. The inverse model (Sec. 3.1, Fig. 6)."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     L += ["## 2. Inverse model (Sec. 3.1, Fig. 6)", "", "| mode | method | stress error (unsaturated) | saturated | "
           "missed reachable | field RMS error [T] | evaluations/solve |", "|---|---|---|---|---|---|---|"]
     for mode, runs in rep.inverse.runs.items():
@@ -461,7 +558,14 @@ def write(rep: Reproduction, out_dir) -> dict:
     L += ["", "The paper shows the overlap of target and predicted stress (Fig. 6); ours holds to the solver tolerance "
           "where the target is reachable. The field is not always recoverable (docs I4).", "",
           "![inverse model](fig06_inverse_model.png)", ""]
-    # 3 hinf
+    return L
+
+
+@_section
+def _section_hinf(c: _Context) -> list[str]:
+    """3. H-infinity static output feedback (Sec. 3.2, Fig. 8)."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     L += ["## 3. H-infinity static output feedback (Sec. 3.2, Fig. 8)", "",
           "| quantity | paper | ours | ratio |", "|---|---|---|---|",
           f"| gamma (certified exact norm) | 8.441 | {rep.design.gamma:.4f} | {rep.design.gamma / 8.441:.4f} |",
@@ -477,7 +581,14 @@ def write(rep: Reproduction, out_dir) -> dict:
           "text's (docs H1).", "",
           f"Simulations below use the **{rep.gain}** gain K = {[round(float(k), 1) for k in rep.K_used]}.", "",
           "![frequency responses](fig08_frequency_responses.png)", ""]
-    # 4 tables
+    return L
+
+
+@_section
+def _section_tables(c: _Context) -> list[str]:
+    """4a-4b. Tables 1 and 2 with the deviations explained."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     spread = rep.spread
     for road, title, fig in (("bump", "Table 1: RMS under the bump (Sec. 4.2)", "fig10_bump_responses.png"),
                              ("random", "Table 2: RMS under the random road (Sec. 4.3)", "fig12_random_responses.png")):
@@ -504,6 +615,14 @@ def write(rep: Reproduction, out_dir) -> dict:
             L += ["", "Deviations above 25 %:", ""] + [f"{i}. {n[2:]}" for i, n in enumerate(notes, 1)]
         L += ["", f"![{road} responses]({fig})", ""]
     L += ["![force against deflection](fig11_force_deflection.png)", "", "![fields](fig13_fields.png)", ""]
+    return L
+
+
+@_section
+def _section_variants(c: _Context) -> list[str]:
+    """4. The designed gain and the other force law."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     extra = rep.options.get("designed_gain_results") or {}
     if extra:
         L += ["### The same strategies with our designed gain", "",
@@ -521,7 +640,14 @@ def write(rep: Reproduction, out_dir) -> dict:
         L.append(f"| {road} | " + " | ".join(f"{_fmt(alt[road]['hinf'].rms[m])} ({alt[road]['hinf'].rms[m] / ours[road]['hinf'][m]:.2f}x)"
                                               for m in METRICS) + " |")
     L.append("")
-    # 5 claims
+    return L
+
+
+@_section
+def _section_claims(c: _Context) -> list[str]:
+    """5. The paper's claims, checked."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     L += ["## 5. The paper's claims, checked", "", "Sections 2-5 of the paper in one table (also `claims.csv`); for "
           "the orderings of Tables 1-2, the verdict on the paper's own tables and on the mean over road seeds too.", "",
           "| claim | section | holds in ours | evidence |", "|---|---|---|---|"]
@@ -537,12 +663,18 @@ def write(rep: Reproduction, out_dir) -> dict:
                 f"; seed mean: {'yes' if mc[r['claim']] else 'no'}" if r["claim"] in mc and r["claim"].startswith("Random")
                 else "") + ")"
         L.append(f"| {r['claim']} | {r['section']} | {'yes' if r['holds'] else '**no**'}{extra_txt} | {r['evidence']} |")
-    n_dev = sum(abs(r["ratio"] - 1) > TOL for r in dev_rows)
-    n_expl = sum(abs(r["ratio"] - 1) > TOL and r["explanation"].startswith("explained") for r in dev_rows)
+    n_dev, n_expl = c.n_dev, c.n_expl
     L += ["", f"{sum(r['holds'] for r in cl_rows)} of {len(cl_rows)} claims hold in ours. {n_dev} published numbers "
           f"deviate by more than 25 %; {n_expl} of them are explained by a hypothesis tested in this run, the others are "
           "stated as unexplained (`deviations.csv`).", ""]
-    # 6 beyond the paper
+    return L
+
+
+@_section
+def _section_beyond(c: _Context) -> list[str]:
+    """6. Beyond the paper: controllers (tuned), comfort, actuator lag, Monte Carlo ranking."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     beyond = rep.options.get("beyond")
     if beyond:
         from ..control.strategies import ALL_STRATEGIES
@@ -598,25 +730,42 @@ def write(rep: Reproduction, out_dir) -> dict:
                   if not (mc.paired.get(f"{a} - {b}") or mc.paired.get(f"{b} - {a}"))["body_acceleration"]["significant"]]
             L += ["", "Neighbours in this ranking whose paired difference is not significant: " +
                   (", ".join(ns) if ns else "none") + ".", ""]
+    return L
+
+
+@_section
+def _section_front(c: _Context) -> list[str]:
+    """6. The Pareto front of the paper's car."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
+    beyond = rep.options.get("beyond")
     if beyond and beyond.get("front") is not None:
         L += _front_section(beyond["front"], d)
+    return L
+
+
+@_section
+def _section_vehicles(c: _Context) -> list[str]:
+    """6b. The half and the full car."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
+    beyond = rep.options.get("beyond")
     if beyond and beyond.get("vehicles"):
         L += _vehicle_section(beyond["vehicles"], rep.K_used, d)
-    # 7 interpretations
+    return L
+
+
+@_section
+def _section_interpretations(c: _Context) -> list[str]:
+    """7. The interpretations of the paper and their effect."""
+    rep, d, ours, paper, par_rows, dev_rows, cl_rows, staging, spread = c.unpack()
+    L: list[str] = []
     L += ["## 7. Interpretations of the paper and their effect", "",
           "Each decision is argued in docs/interpretations.md.", ""]
     for title, effect in _interpretation_entries():
         L.append(f"- **{title}** — {effect}")
     L.append("")
-    atomic_write_text(d / "report.md", "\n".join(L))
-    return {"outputs": {"report": str(d / "report.md"), "parameters": str(d / "parameters.csv"),
-                        "deviations": str(d / "deviations.csv"), "claims": str(d / "claims.csv"),
-                        "tables": [str(d / "table1_bump_rms.csv"), str(d / "table2_random_rms.csv")],
-                        "hinf": str(d / "hinf.json"),
-                        **({"vehicles": str(d / "vehicles.csv")} if beyond and beyond.get("vehicles") else {}),
-                        "figures": sorted(str(p) for p in d.glob("*.png"))},
-            "deviations_over_25_percent": n_dev, "deviations_explained": n_expl,
-            "claims": len(cl_rows), "claims_hold": int(sum(r["holds"] for r in cl_rows))}
+    return L
 
 
 def _tuning_section(tuned: dict) -> list[str]:
