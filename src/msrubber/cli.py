@@ -1003,7 +1003,7 @@ def _evaluation_setup(realizations, seed, speed_kmh, road_class, gq, duration, d
 @click.option("--constraint", "constraints", multiple=True, metavar="METRIC<=VALUE|[FACTOR*]STRATEGY",
               help="A constraint on a metric's mean (repeatable), e.g. suspension_deflection<=passive-off "
                    "(no worse than passive-off on the same roads) or dynamic_tire_load<=0.2.")
-@click.option("--evaluations", type=click.IntRange(5, 100_000), default=200, show_default=True,
+@click.option("--evaluations", type=click.IntRange(10, 100_000), default=200, show_default=True,
               help="Budget of candidates (differential evolution).")
 @click.option("--validate", type=click.IntRange(0, MAX_REALIZATIONS), default=0, show_default=True,
               help="Fresh roads on which the tuned and the default constants are compared too.")

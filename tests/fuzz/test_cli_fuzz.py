@@ -410,7 +410,7 @@ SEARCH_OPTS = (("--realizations", numbers(["1", "2", "0"])), ("--duration", numb
 
 
 @settings(max_examples=40, **SETTINGS)
-@given(opts=options(*SEARCH_OPTS, ("--evaluations", numbers(["5", "6", "2"])), ("--validate", numbers(["0", "1"]))),
+@given(opts=options(*SEARCH_OPTS, ("--evaluations", numbers(["10", "12", "5"])), ("--validate", numbers(["0", "1"]))),
        strategy=st.sampled_from(["skyhook-continuous", "groundhook", "passive-on", "nope", "passive-off"]),
        objective=st.sampled_from(["body_acceleration", "coil_energy", "comfort", ""]),
        constraint=st.lists(st.sampled_from(["suspension_deflection<=passive-off", "x<=1", "tire_deflection<=0.01",
@@ -419,7 +419,7 @@ SEARCH_OPTS = (("--realizations", numbers(["1", "2", "0"])), ("--duration", numb
                                                                                      max_size=1))
 def test_fuzz_tune(opts, strategy, objective, constraint, out, flags):
     args = ["tune", "--workers", "1", "--strategy", strategy, "--objective", objective, "--realizations", "1",
-            "--duration", "0.05", "--evaluations", "5", *opts, *out, *flags]
+            "--duration", "0.05", "--evaluations", "10", *opts, *out, *flags]
     for c in constraint:
         args += ["--constraint", c]
     run_case(args)

@@ -64,7 +64,7 @@ def test_tuning_finds_the_exact_optimum_damping_of_a_linear_quarter_car():
     c = best["parameters"]["c"]
     assert _exact_variances(c)[0] <= 1.03 * j_star, (c, c_star)
     assert abs(np.log(c / c_star)) < np.log(1.35), (c, c_star)
-    assert len(score.history) <= 70
+    assert len(score.history) <= 60  # the budget is kept
 
     # a bound on the deflection variance that the unconstrained optimum violates: the optimum moves to
     # the damping where the bound is met exactly (the deflection variance falls with damping)

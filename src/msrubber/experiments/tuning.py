@@ -530,8 +530,10 @@ def minimise(run, variables, metric: str, bounds=(), *, evaluations: int = 200, 
 
     n = len(variables)
     score = _Score(None, None, variables, metric, list(bounds), run, 1e3 * (scale + 1.0))
-    pop = max(5 * n, min(15 * n, int(evaluations) // 6))
-    per_member = max(1, -(-pop // n))  # scipy's popsize is per variable
+    # a population of 5-15 per variable, at most half the budget, so that the budget covers the first
+    # population and at least one generation: about `evaluations` candidates in all
+    pop = min(max(5 * n, min(15 * n, int(evaluations) // 6)), int(evaluations) // 2)
+    per_member = max(1, pop // n)  # scipy's popsize is per variable
     maxiter = max(1, int(evaluations) // (per_member * n) - 1)
     x0 = np.array([v.to_search(v.default) for v in variables])
     differential_evolution(score, [(v.lower(), v.upper()) for v in variables], popsize=per_member, maxiter=maxiter,
@@ -569,8 +571,9 @@ def tune(strategy: str, objective: str, constraints=(), *, setup: EvaluationSetu
         raise InputError(f"strategy {strategy!r} has no free constant to tune "
                          f"(tunable: {', '.join(s for s in ALL_STRATEGIES if TUNABLE[s])})")
     n = len(variables)
-    if isinstance(evaluations, bool) or int(evaluations) != evaluations or evaluations < 5 * n:
-        raise InputError(f"evaluations = {evaluations!r} must be an integer >= {5 * n} (5 per constant)")
+    if isinstance(evaluations, bool) or int(evaluations) != evaluations or evaluations < max(10, 5 * n):
+        raise InputError(f"evaluations = {evaluations!r} must be an integer >= {max(10, 5 * n)} (5 per constant, "
+                         "10 at least)")
     if isinstance(validate, bool) or int(validate) != validate or not 0 <= validate <= MAX_REALIZATIONS:
         raise InputError(f"validate = {validate!r} must be an integer >= 0")
     cons = [(text, *parse_constraint(text)) for text in constraints]
