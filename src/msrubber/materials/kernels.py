@@ -87,7 +87,7 @@ def friction_update(state, gamma, tau_fmax, gamma_half):
 
     Returns ``(tau_f, dtau_f/dgamma, direction, gamma_s, tau_fs)`` for the step to ``gamma``.
 
-    Rules
+    Notes
     -----
     * The direction is the sign of ``gamma - gamma_prev``; a zero increment keeps the old direction.
     * Field-drop rule (docs/interpretations.md M4): if the stored ``|tau_fs| > tau_fmax(B)`` the element
