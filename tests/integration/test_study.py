@@ -294,3 +294,58 @@ def test_load_study_relative_paths(study_dir, tmp_path_factory):
     st = load_study(study_dir / "mine.toml")
     assert st.material_data == str(study_dir / "data.csv") and st.vehicle == str(study_dir / "car.json")
     assert st.fit["starts"] == 2 and st.fit["joint"] is False and st.fit["n_maxwell"] == 3
+
+
+def test_tuned_constants_in_a_study(tmp_path):
+    """control.constants: a single road equals the API with those constants, a Monte Carlo road equals
+    the tuning's evaluation of them on the same roads, and constants that do not fit are refused."""
+    from msrubber import MSRubber, get_parameter_set
+    from msrubber.control.strategies import make_strategy
+    from msrubber.experiments.tuning import EvaluationSetup, evaluate
+    from msrubber.roads import bump_road
+    from msrubber.simulation import Simulation
+    from msrubber.study.pipeline import run_study
+
+    text = """
+[control]
+strategies = ["passive-off", "skyhook-continuous", "lqr"]
+constants = { skyhook-continuous = { c_sky = 650.0 }, lqr = { rho = 3.0 } }
+
+[[roads]]
+name = "b"
+kind = "bump"
+duration = 0.8
+
+[[roads]]
+name = "mc"
+kind = "random"
+duration = 0.5
+realizations = 3
+seed = 4
+"""
+    st = parse_study(text, "s.toml")
+    assert st.constants == {"skyhook-continuous": {"c_sky": 650.0}, "lqr": {"rho": 3.0}}
+    res = run_study(st, tmp_path / "o")
+    api = Simulation(make_strategy("skyhook-continuous", c_sky=650.0), bump_road(duration=0.8),
+                     material=MSRubber(get_parameter_set("wang2021-round3"))).run().rms
+    for m, v in res.results["b"]["skyhook-continuous"].items():
+        if m in api:
+            assert v["mean"] == pytest.approx(api[m], rel=1e-12)
+    default = Simulation(make_strategy("skyhook-continuous"), bump_road(duration=0.8)).run().rms
+    assert res.results["b"]["skyhook-continuous"]["body_acceleration"]["mean"] != default["body_acceleration"]
+    ev = EvaluationSetup(realizations=3, duration=0.5, seed=4)
+    for s, values in (("skyhook-continuous", {"c_sky": 650.0}), ("lqr", {"rho": 3.0})):
+        r = evaluate(ev, s, [values])[0]
+        assert res.results["mc"][s]["body_acceleration"]["mean"] == pytest.approx(np.mean(r["body_acceleration"]),
+                                                                                 rel=1e-12)
+    assert "tuned constants c_sky = 650" in (tmp_path / "o" / "report.md").read_text()
+    for bad, words in (('{ skyhook = { field_on_T = 0.6 } }', "not among the strategies"),
+                       ('{ lqr = { c_sky = 1.0 } }', "no constant 'c_sky'"),
+                       ('{ skyhook-continuous = { c_sky = -5.0 } }', "must be a number in [0, 20000]"),
+                       ('{ skyhook-continuous = 3 }', "must map names to numbers")):
+        with pytest.raises(StudyError, match="control.constants") as exc:
+            parse_study(text.replace('{ skyhook-continuous = { c_sky = 650.0 }, lqr = { rho = 3.0 } }', bad), "s.toml")
+        assert words in str(exc.value) and "(line 4)" in str(exc.value), str(exc.value)
+    with pytest.raises(StudyError, match="control.hinf's alpha"):
+        parse_study(text.replace('["passive-off", "skyhook-continuous", "lqr"]', '["hinf"]').replace(
+            '{ skyhook-continuous = { c_sky = 650.0 }, lqr = { rho = 3.0 } }', '{ hinf = { alpha = 2.0 } }'), "s.toml")

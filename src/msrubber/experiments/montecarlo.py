@@ -52,6 +52,8 @@ class MonteCarloConfig:
     (devices x 2 devices) gain; ``tracks`` chooses the full car's right-hand track
     (:func:`~msrubber.roads.random_road_pair`) and ``seat`` the seat point (x, y) [m].
 
+    ``constants`` maps a strategy to its tuned constants (:func:`msrubber.experiments.tuning.tunables`,
+    e.g. ``{"skyhook-continuous": {"c_sky": 650.0}}``; the others keep their defaults).
     ``B_lower`` is the device's lowest field [T] (passive-off's), ``measure`` the quarter car's
     measured outputs of ``K``, ``resistance`` [ohm] and ``tesla_per_ampere`` [T/A] the coil model. Fields
     at their defaults are left out of :meth:`to_dict` (and of the job's hash), so that a job folder of an
@@ -83,6 +85,7 @@ class MonteCarloConfig:
     measure: tuple = wang2021.HINF_MEASURE
     resistance: float = 4.0
     tesla_per_ampere: float = 0.25
+    constants: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations:
@@ -121,6 +124,10 @@ class MonteCarloConfig:
         object.__setattr__(self, "measure", tuple(self.measure))
         FieldActuator(tau_B=self.tau_B, slew_rate=self.slew_rate, resistance=self.resistance,
                       tesla_per_ampere=self.tesla_per_ampere)  # validates
+        from .tuning import check_constants
+
+        object.__setattr__(self, "constants", check_constants(self.constants, self.strategies,
+                                                              (self.B_lower, self.B_upper)))
         check_quantity("slew-rate", self.slew_rate, "T/s", low=0.0)
         steps = check_record(self.duration, self.dt)
         check_job(int(self.realizations) * len(self.strategies), steps, realizations=int(self.realizations))
@@ -191,7 +198,7 @@ class MonteCarloConfig:
         else:
             d["seat"] = list(self.seat)
         defaults = {"B_lower": wang2021.FIELD_RANGE_T[0], "measure": wang2021.HINF_MEASURE, "resistance": 4.0,
-                    "tesla_per_ampere": 0.25}
+                    "tesla_per_ampere": 0.25, "constants": {}}
         for k, v in defaults.items():
             if getattr(self, k) == v:
                 del d[k]
@@ -228,7 +235,15 @@ def _prepared(cfg_json: str) -> tuple:
                          force_mode=cfg["force_mode"], inverse_method=cfg["inverse_method"],
                          measure=tuple(cfg.get("measure", wang2021.HINF_MEASURE)), actuator=actuator,
                          seat=tuple(cfg.get("seat", (0.0, 0.0))))
-    return tuple((s, build_simulation(s, None, material=material, vehicle=vehicle, setup=setup,
+    from .tuning import strategy_setup
+
+    constants = cfg.get("constants", {})
+    spec = cfg.get("vehicle", "quarter")
+
+    def setup_of(s):
+        return strategy_setup(s, constants[s], setup, spec) if constants.get(s) else setup
+
+    return tuple((s, build_simulation(s, None, material=material, vehicle=vehicle, setup=setup_of(s),
                                       speed=cfg["speed_kmh"] / 3.6, device=device)) for s in cfg["strategies"])
 
 

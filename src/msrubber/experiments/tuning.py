@@ -35,7 +35,8 @@ from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from .execution import run_tasks, task_seed
 
 __all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "EvaluationSetup", "evaluate",
-           "parse_constraint", "tune", "TuneResult", "explore", "ExploreResult", "non_dominated"]
+           "parse_constraint", "tune", "TuneResult", "explore", "ExploreResult", "non_dominated", "minimise",
+           "strategy_setup", "check_constants"]
 
 
 @dataclass(frozen=True)
@@ -198,6 +199,36 @@ class EvaluationSetup:
         else:
             d["gain"] = np.asarray(self.gain, dtype=float).tolist()
         return d
+
+
+def check_constants(constants, strategies, field_range_T=wang2021.FIELD_RANGE_T) -> dict:
+    """Validate tuned constants ``{strategy: {name: value}}`` against :func:`tunables` (names, bounds) and
+    the strategies that run; returns them as plain floats.
+
+    Raises
+    ------
+    InputError
+        For a strategy that does not run or has no such constant, or a value outside its bounds.
+    """
+    if not isinstance(constants, dict):
+        raise InputError(f"constants = {constants!r} must map strategies to {{name: value}}")
+    out = {}
+    for s, values in constants.items():
+        if s not in strategies:
+            raise InputError(f"constants for {s!r}, which is not among the strategies ({', '.join(strategies)})")
+        known = {t.name: t for t in tunables(s, field_range_T)}
+        if not isinstance(values, dict):
+            raise InputError(f"constants of {s!r} = {values!r} must map names to numbers")
+        out[s] = {}
+        for name, v in values.items():
+            if name not in known:
+                raise InputError(f"{s} has no constant {name!r}; its constants: {', '.join(known) or 'none'}")
+            t = known[name]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not \
+                    t.low <= v <= t.high:
+                raise InputError(f"{s}.{name} = {v!r} must be a number in [{t.low:g}, {t.high:g}] {t.unit}")
+            out[s][name] = float(v)
+    return out
 
 
 def _check_variables(strategy: str, design, setup: EvaluationSetup) -> tuple[Tunable, ...]:

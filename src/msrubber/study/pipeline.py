@@ -231,7 +231,8 @@ def _road_key(study: Study, road: RoadSpec, params: MSRubberParameters, vehicle,
     return _hash({"road": spec, "params": params.to_dict(), "vehicle": vehicle, "K": K, "lqr": lqr,
                   "strategies": list(study.strategies), "field": list(study.field_range_T),
                   "force_mode": study.force_mode, "inverse": study.inverse_method, "measure": list(study.measure),
-                  "actuator": study.actuator, "seat": list(study.seat), "version": __version__})
+                  "actuator": study.actuator, "seat": list(study.seat), "version": __version__,
+                  **({"constants": study.constants} if study.constants else {})})
 
 
 def _stat(values) -> dict:
@@ -252,9 +253,13 @@ def _single_road(study, road, params, vehicle, model, setup, key, cache, say, me
                 res.to_csv(folder / f"{s}.csv")
                 atomic_write_text(folder / f"{s}.json", json.dumps(res.to_dict(), default=float) + "\n")
 
+        from ..experiments.tuning import strategy_setup
+
         material = MSRubber(params)
-        run_strategies(todo, left, material=material, vehicle=model if model is not None else "quarter", setup=setup,
-                       speed=speed, right=right, done=done)
+        for s in todo:  # each strategy with its tuned constants (control.constants), if any
+            st = strategy_setup(s, study.constants[s], setup, vehicle) if study.constants.get(s) else setup
+            run_strategies((s,), left, material=material, vehicle=model if model is not None else "quarter", setup=st,
+                           speed=speed, right=right, done=done)
     else:
         say(f"road {road.name}: from the cache")
     per = {}
@@ -280,6 +285,7 @@ def _mc_road(study, road, params, vehicle, model, K, lqr, key, cache, say, metri
                            slew_rate=study.actuator["slew_rate"], resistance=study.actuator["resistance"],
                            tesla_per_ampere=study.actuator["tesla_per_ampere"], lqr_K=lqr, vehicle=vehicle,
                            tracks=road.tracks, seat=tuple(study.seat), measure=tuple(study.measure),
+                           constants=study.constants,
                            params={k: v for k, v in p.items() if k not in ("source", "calibration")})
     say(f"road {road.name}: Monte Carlo over {road.realizations} realisations"
         + (" (from the cache)" if status == "cached" else " ..."))
@@ -445,6 +451,8 @@ def _report(res: StudyResult, figures: dict, vtype: str) -> str:
           f"- field range: [{st.field_range_T[0]:g}, {st.field_range_T[1]:g}] T (passive-off at the lower bound); "
           f"force mode {st.force_mode}, inverse model {st.inverse_method}",
           f"- actuator: tau_B {st.actuator['tau_B']:g} s, slew rate {st.actuator['slew_rate']:g} T/s (0: none)"]
+    for s, values in st.constants.items():
+        L.append(f"- {s}: tuned constants " + ", ".join(f"{k} = {v:g}" for k, v in values.items()))
     if res.hinf is not None:
         h = res.hinf
         gamma = "inf (unstable)" if h["gamma"] is None else f"{h['gamma']:.6g}"

@@ -272,6 +272,7 @@ class Study:
     force_mode: str
     inverse_method: str
     actuator: dict
+    constants: dict
     dt: float
     roads: tuple
     origin: str = "<string>"
@@ -397,8 +398,20 @@ def _control(sec: _Section, builtin_quarter: bool, seed: int):
         sec.fail("field_range_T", list(field_range), "must be [lower, upper] with upper > lower [T]")
     force_mode = sec.text("force_mode", "linear+u", ("linear+u", "u"))
     inverse = sec.text("inverse_method", "robust", ("robust", "bisection"))
+    consts = sec.sub("constants")
+    constants = {}
+    for s in list(consts.data):
+        if s in ("hinf", "active"):
+            consts.fail(s, consts.raw(s), "the H-infinity gain's weights are control.hinf's alpha and beta")
+        from ..experiments.tuning import check_constants
+
+        try:
+            constants.update(check_constants({s: consts.raw(s)}, strategies, field_range))
+        except InputError as exc:
+            consts.fail(s, consts.data[s], str(exc))
     sec.done()
-    return (tuple(strategies), gain, alpha, beta, tuple(measure), hinf_seed, field_range, force_mode, inverse)
+    return (tuple(strategies), gain, alpha, beta, tuple(measure), hinf_seed, field_range, force_mode, inverse,
+            constants)
 
 
 def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tracks: str) -> RoadSpec:
@@ -564,7 +577,8 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     return Study(name=name, seed=seed, material_params=params, material_data=mdata, fit=fit, vehicle=vehicle,
                  seat=seat, tracks=tracks, strategies=control[0], gain=control[1], alpha=control[2], beta=control[3],
                  measure=control[4], hinf_seed=control[5], field_range_T=control[6], force_mode=control[7],
-                 inverse_method=control[8], actuator=actuator, dt=dt, roads=tuple(roads), origin=origin, text=text,
+                 inverse_method=control[8], constants=control[9], actuator=actuator, dt=dt, roads=tuple(roads),
+                 origin=origin, text=text,
                  description=description, lines=lines)
 
 
