@@ -171,3 +171,13 @@ def test_front_points_are_non_dominated_within_their_strategy(tmp_path):
     assert p["dynamic_tire_load"]["mean"] == pytest.approx(np.mean(again["dynamic_tire_load"]), rel=1e-12)
     assert (tmp_path / "front.png").stat().st_size > 0 and "hypervolume" in (tmp_path / "report.md").read_text()
     assert all(h >= 0 for h in res.hypervolume.values())
+
+
+def test_a_field_constant_above_the_designed_field_limit_is_clamped():
+    from msrubber.experiments.tuning import effective_values
+
+    assert effective_values({"field_T": 0.8, "field_max": 0.4}, (0.0, 0.83)) == {"field_T": 0.4, "field_max": 0.4}
+    assert effective_values({"field_T": 0.3, "field_max": 0.4}, (0.0, 0.83)) == {"field_T": 0.3, "field_max": 0.4}
+    setup = EvaluationSetup(realizations=1, duration=0.3, seed=2)
+    a, b = evaluate(setup, "passive-on", [{"field_T": 0.8, "field_max": 0.4}, {"field_T": 0.4, "field_max": 0.4}])
+    assert a["body_acceleration"].tolist() == b["body_acceleration"].tolist()

@@ -308,6 +308,15 @@ def strategy_setup(strategy: str, values: dict, base, vehicle="quarter", design_
     return out
 
 
+def effective_values(values: dict, field_range_T) -> dict:
+    """The constants a candidate actually runs with: with a ``field_max`` design variable, a field constant
+    (``field_T``, ``field_on_T``) above it is clamped to it (the device cannot make more)."""
+    if "field_max" not in values:
+        return dict(values)
+    hi = float(values["field_max"])
+    return {k: (min(float(v), hi) if k in ("field_T", "field_on_T") else v) for k, v in values.items()}
+
+
 def _simulation(setup: dict, strategy: str, values: dict):
     """The simulation of one candidate (``values``: tunables and design variables by name)."""
     from ..materials import MSRubber, MSRubberParameters
@@ -318,6 +327,7 @@ def _simulation(setup: dict, strategy: str, values: dict):
 
     lo, hi = setup["field_range_T"]
     hi = values.get("field_max", hi)
+    values = effective_values(values, (lo, hi))
     device = WANG2021_DEVICE
     dkw = {k: values[k] for k in ("layers", "layer_area", "parallel_stiffness") if k in values}
     if dkw:
@@ -794,7 +804,8 @@ def explore(strategies=("passive-on", "skyhook-continuous", "hinf", "active"),
         def run(cands, s=s):
             res = evaluate(setup, s, cands, workers=workers, scheduler=scheduler, out_dir=parts, progress=progress,
                            desc=f"explore {s}")
-            archive.extend((c, r) for c, r in zip(cands, res) if "failed" not in r)
+            archive.extend((effective_values(c, setup.field_range_T), r) for c, r in zip(cands, res)
+                           if "failed" not in r)
             failures.extend(r["failed"] for r in res if "failed" in r)
             # a failed candidate is dominated by every other (NSGA-II needs finite objectives)
             return np.array([[1e30] * len(objs) if "failed" in r else [float(np.mean(r[o])) for o in objs]
