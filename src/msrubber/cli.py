@@ -384,12 +384,7 @@ def inverse_check_cmd(seed, method, params, b_lower, b_upper, tol, n_grid, dt, d
     if as_json:
         _emit_json(out)
         return
-    for mode, runs in out["runs"].items():
-        for m, r in runs.items():
-            click.echo(f"{mode:15s} {m:9s}: field RMS error {r['field_rms_error_T']:.4f} T (true B <= {b_upper} T), "
-                       f"saturated {100 * r['fraction_saturated']:.2f} %, missed reachable "
-                       f"{100 * r['fraction_missed_reachable']:.2f} %, stress error {r['stress_relative_rms_error']:.2e}, "
-                       f"{r['mean_evaluations']:.1f} evaluations/solve")
+    click.echo(check.summary(b_upper))
 
 
 @cli.command("inverse")

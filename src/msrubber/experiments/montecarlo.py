@@ -424,9 +424,17 @@ def parse_sweep(spec: str) -> tuple[str, list[float]]:
 
 @dataclass
 class SweepResult:
+    """The rows of a sweep (one per grid point and strategy: the grid values and each metric's mean)."""
+
     names: list
     rows: list
     compute_time_s: float
+
+    def to_dict(self) -> dict:
+        return {"parameters": list(self.names), "rows": list(self.rows), "compute_time_s": self.compute_time_s}
+
+    def summary(self) -> str:
+        return f"{len(self.rows)} rows over {', '.join(self.names)} in {self.compute_time_s:.1f} s"
 
     def write(self, out_dir, strategies) -> None:
         d = ensure_dir(out_dir)

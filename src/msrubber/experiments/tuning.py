@@ -734,6 +734,16 @@ class ExploreResult:
         plot_fronts(self.fronts, self.objectives, d / "front.png")
         atomic_write_text(d / "report.md", self.report_markdown())
 
+    def summary(self) -> str:
+        """One line per strategy: points, hypervolume, share of the active gain."""
+        f = self.findings()
+        lines = []
+        for s, pts in self.fronts.items():
+            a = f["strategies"].get(s, {}).get("share_of_active_gain_percent")
+            lines.append(f"{s:20s} {len(pts):3d} points, hypervolume {self.hypervolume[s]:.4g}"
+                         + ("" if a is None else f", {a:.0f} % of the active gain"))
+        return "\n".join(lines)
+
     def report_markdown(self) -> str:
         f = self.findings()
         o = self.objectives

@@ -193,6 +193,15 @@ class FitResult:
             "compute_time_s": self.compute_time_s,
         }
 
+    def summary(self) -> str:
+        """A few lines for the terminal: the relative error of each round, the number of Maxwell elements,
+        the warnings."""
+        lines = ["relative error: " + ", ".join(f"{k} {v:.3f} %" for k, v in self.relative_error_percent.items()),
+                 f"{self.n_maxwell} Maxwell elements, {len(self.data)} points, condition number "
+                 f"{self.condition_number:.3g}"]
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
     def report_markdown(self) -> str:
         """A fit report: relative errors, parameters with intervals, residual summary."""
         lines = ["# Fit report", "", f"Data: `{self.data.source}` ({len(self.data)} points); objective Eq. (4), "

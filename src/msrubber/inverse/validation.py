@@ -43,6 +43,18 @@ class InverseCheck:
     def metrics(self, mode: str, method: str) -> dict[str, float]:
         return {k: v for k, v in self.runs[mode][method].items() if not isinstance(v, np.ndarray)}
 
+    def summary(self, B_upper: float | None = None) -> str:
+        """One line per mode and method (``msrubber inverse-check``); ``B_upper`` [T] is quoted if given."""
+        bound = "" if B_upper is None else f" (true B <= {B_upper:g} T)"
+        lines = []
+        for mode, runs in self.to_dict()["runs"].items():
+            for m, r in runs.items():
+                lines.append(f"{mode:15s} {m:9s}: field RMS error {r['field_rms_error_T']:.4f} T{bound}, saturated "
+                             f"{100 * r['fraction_saturated']:.2f} %, missed reachable "
+                             f"{100 * r['fraction_missed_reachable']:.2f} %, stress error "
+                             f"{r['stress_relative_rms_error']:.2e}, {r['mean_evaluations']:.1f} evaluations/solve")
+        return "\n".join(lines)
+
     def to_dict(self, method: str = "robust") -> dict:
         """The ``--json`` object: headline keys for the closed loop with ``method``, then everything."""
         head = self.metrics("closed_loop", method)
