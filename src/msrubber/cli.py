@@ -841,6 +841,10 @@ def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method, mc_
 
 
 def _mc_options(f):
+    f = click.option("--device-strategy", "device_strategy", multiple=True, metavar="DEVICE=STRATEGY",
+                     callback=_device_strategies,
+                     help="Half or full car: a fixed strategy for one device, by name (e.g. rear=passive-off), "
+                          "while the others run each strategy of the job; repeatable.")(f)
     f = _track_options(f)
     f = _quiet_option(f)
     f = click.option("--scheduler-timeout", type=Quantity("s", 0.0, 3600.0, low_open=True), default=10.0,
@@ -866,7 +870,7 @@ def _mc_options(f):
 
 
 def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle="quarter",
-               tracks="correlated", seat=None):
+               tracks="correlated", seat=None, device_strategies=None):
     from .control.strategies import ALL_STRATEGIES
     from .experiments import MonteCarloConfig
     from .roads import iso8608_gq
@@ -882,6 +886,8 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
     if vehicle == "quarter":
         if seat is not None:
             raise click.UsageError("--seat needs a half or full car (--vehicle)")
+        if device_strategies:
+            raise click.UsageError("--device-strategy needs a half or full car (--vehicle)")
         return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                                 duration=duration, seed=seed, K=tuple(_gain(gain, seed)))
     if vehicle not in BUILTIN_VEHICLES:  # the job stores the file's content (its hash covers it)
@@ -892,7 +898,8 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
     K = _vehicle_gain(gain, seed, load_vehicle(vehicle)) if {"hinf", "active"} & set(names) else PAPER_HINF_K
     return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                             duration=duration, seed=seed, K=K, vehicle=vehicle, tracks=tracks,
-                            seat=(0.0, 0.0) if seat is None else tuple(seat))
+                            seat=(0.0, 0.0) if seat is None else tuple(seat),
+                            device_strategies=dict(device_strategies or {}))
 
 
 @cli.command()
@@ -904,7 +911,7 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
               help="One JSON object: strategies -> strategy -> metric -> {mean, std, ci95}, paired_differences, "
                    "realizations, compute_time_s.")
 def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, workers, scheduler,
-               scheduler_timeout, quiet, vehicle, tracks, seat, out_dir, as_json):
+               scheduler_timeout, quiet, vehicle, tracks, seat, device_strategy, out_dir, as_json):
     """Monte Carlo over random-road realisations: every strategy on the same roads (paired).
 
     Reports the mean, standard deviation and 95 % interval of each metric, and for each pair of
@@ -914,7 +921,8 @@ def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, se
 
     from .experiments import run_montecarlo
 
-    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle, tracks, seat)
+    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle, tracks, seat,
+                     device_strategy)
     res = run_montecarlo(cfg, workers=workers or os.cpu_count(), scheduler=scheduler, out_dir=out_dir,
                          progress=not (quiet or as_json), scheduler_timeout=scheduler_timeout)
     if as_json:
@@ -931,14 +939,15 @@ def montecarlo(strategies, realizations, speed_kmh, road_class, gq, duration, se
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), callback=_out_dir, default="sweep-out", show_default=True,
               help="Folder for sweep.csv (one row per run) and sweep_<param>.png; resumable.")
 def sweep(params, strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, workers, scheduler,
-          scheduler_timeout, quiet, vehicle, tracks, seat, out_dir):
+          scheduler_timeout, quiet, vehicle, tracks, seat, device_strategy, out_dir):
     """A grid over vehicle speed, road roughness, H-infinity weights, field limit, layers, parallel spring."""
     import os
 
     from .experiments import parse_sweep, run_sweep
 
     grid = [parse_sweep(p) for p in params]
-    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle, tracks, seat)
+    cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle, tracks, seat,
+                     device_strategy)
     res = run_sweep(cfg, grid, workers=workers or os.cpu_count(), scheduler=scheduler, out_dir=out_dir,
                     design_seed=seed, progress=not quiet, scheduler_timeout=scheduler_timeout)
     if not quiet:

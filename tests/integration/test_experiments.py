@@ -254,3 +254,36 @@ def test_vehicle_gain_flat_or_full_is_the_same_job():
     b = run_montecarlo(MonteCarloConfig(vehicle="half", realizations=2, duration=0.3, strategies=("hinf",)),
                        workers=1, progress=False)
     assert a.per_realisation == b.per_realisation
+
+
+def test_montecarlo_with_a_fixed_strategy_for_one_device(tmp_path):
+    """montecarlo --device-strategy rear=passive-off: each realisation equals the vehicle simulation with
+    that device fixed, on the same road; the quarter car and whole-car laws refuse it before any work."""
+    import json as _json
+
+    from msrubber.experiments import MonteCarloConfig
+    from msrubber.experiments.execution import task_seed
+    from msrubber.roads import random_road
+    from msrubber.vehicle_simulation import VehicleSimulation
+    from tests.fuzz._cli import invoke
+
+    code, out, err = invoke(["montecarlo", "--vehicle", "half", "--strategies", "skyhook,passive-on", "--realizations",
+                             "2", "--duration", "0.4", "--device-strategy", "rear=passive-off", "--workers", "1",
+                             "--seed", "5", "--json"], tmp_path)
+    assert code == 0, err
+    mc = _json.loads(out)["strategies"]
+    accs = []
+    for i in range(2):
+        road = random_road(64e-6, 60 / 3.6, duration=0.4, dt=1e-3, seed=task_seed(5, i))
+        accs.append(VehicleSimulation("half", "skyhook", road, speed=60 / 3.6,
+                                      device_strategies={"rear": "passive-off"}).run().metrics["body_acceleration"])
+    assert mc["skyhook"]["body_acceleration"]["mean"] == pytest.approx(np.mean(accs), rel=1e-12)
+    for args, words in ((["--device-strategy", "rear=passive-off"], "half or full car"),
+                        (["--vehicle", "half", "--strategies", "lqr", "--device-strategy", "rear=passive-off"],
+                         "whole vehicle"),
+                        (["--vehicle", "half", "--device-strategy", "middle=passive-off"], "middle")):
+        code, _, err = invoke(["montecarlo", "--realizations", "2", "--duration", "0.2", "--workers", "1", *args],
+                              tmp_path)
+        assert code == 2 and words in err, err
+    with pytest.raises(Exception, match="half or full car"):
+        MonteCarloConfig(realizations=2, device_strategies={"rear": "passive-off"})

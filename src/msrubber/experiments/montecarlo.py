@@ -54,6 +54,8 @@ class MonteCarloConfig:
 
     ``constants`` maps a strategy to its tuned constants (:func:`msrubber.experiments.tuning.tunables`,
     e.g. ``{"skyhook-continuous": {"c_sky": 650.0}}``; the others keep their defaults).
+    ``device_strategies`` (half and full car) fixes the strategy of named devices, e.g.
+    ``{"rear": "passive-off"}``, while the others run each strategy of the job.
     ``B_lower`` is the device's lowest field [T] (passive-off's), ``measure`` the quarter car's
     measured outputs of ``K``, ``resistance`` [ohm] and ``tesla_per_ampere`` [T/A] the coil model. Fields
     at their defaults are left out of :meth:`to_dict` (and of the job's hash), so that a job folder of an
@@ -86,6 +88,7 @@ class MonteCarloConfig:
     resistance: float = 4.0
     tesla_per_ampere: float = 0.25
     constants: dict = field(default_factory=dict)
+    device_strategies: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations:
@@ -125,6 +128,14 @@ class MonteCarloConfig:
         FieldActuator(tau_B=self.tau_B, slew_rate=self.slew_rate, resistance=self.resistance,
                       tesla_per_ampere=self.tesla_per_ampere)  # validates
         from .tuning import check_constants
+
+        if self.device_strategies:
+            if model is None:
+                raise InputError("device_strategies need a half or full car (the quarter car has one device)")
+            from ..vehicle_simulation import VehicleSimulation
+
+            for s in self.strategies:  # names and mixtures (active, lqr act on the whole car) are checked now
+                VehicleSimulation(model, s, None, device_strategies=dict(self.device_strategies)).device_strategy_names()
 
         object.__setattr__(self, "constants", check_constants(self.constants, self.strategies,
                                                               (self.B_lower, self.B_upper)))
@@ -198,7 +209,7 @@ class MonteCarloConfig:
         else:
             d["seat"] = list(self.seat)
         defaults = {"B_lower": wang2021.FIELD_RANGE_T[0], "measure": wang2021.HINF_MEASURE, "resistance": 4.0,
-                    "tesla_per_ampere": 0.25, "constants": {}}
+                    "tesla_per_ampere": 0.25, "constants": {}, "device_strategies": {}}
         for k, v in defaults.items():
             if getattr(self, k) == v:
                 del d[k]
@@ -234,7 +245,8 @@ def _prepared(cfg_json: str) -> tuple:
     setup = ControlSetup(K=cfg["K"], lqr_K=cfg.get("lqr_K"), field_range_T=(cfg.get("B_lower", 0.0), cfg["B_upper"]),
                          force_mode=cfg["force_mode"], inverse_method=cfg["inverse_method"],
                          measure=tuple(cfg.get("measure", wang2021.HINF_MEASURE)), actuator=actuator,
-                         seat=tuple(cfg.get("seat", (0.0, 0.0))))
+                         seat=tuple(cfg.get("seat", (0.0, 0.0))),
+                         device_strategies=dict(cfg["device_strategies"]) if cfg.get("device_strategies") else None)
     from .tuning import strategy_setup
 
     constants = cfg.get("constants", {})
