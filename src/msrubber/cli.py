@@ -949,7 +949,8 @@ def sweep(params, strategies, realizations, speed_kmh, road_class, gq, duration,
     cfg = _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, seed, gain, vehicle, tracks, seat,
                      device_strategy)
     res = run_sweep(cfg, grid, workers=workers or os.cpu_count(), scheduler=scheduler, out_dir=out_dir,
-                    design_seed=seed, progress=not quiet, scheduler_timeout=scheduler_timeout)
+                    design_seed=seed, progress=not quiet, scheduler_timeout=scheduler_timeout,
+                    redesign="decentralised" if gain == "decentralised" else "design")
     if not quiet:
         click.echo(f"{len(res.rows)} rows in {res.compute_time_s:.1f} s; wrote {out_dir}/sweep.csv", err=True)
 

@@ -287,3 +287,22 @@ def test_montecarlo_with_a_fixed_strategy_for_one_device(tmp_path):
         assert code == 2 and words in err, err
     with pytest.raises(Exception, match="half or full car"):
         MonteCarloConfig(realizations=2, device_strategies={"rear": "passive-off"})
+
+
+def test_sweep_redesign_decentralised_equals_montecarlo(tmp_path):
+    """sweep --param alpha=4 --gain decentralised redesigns the half car's decentralised gain: the same
+    numbers as montecarlo --gain decentralised (alpha 4 is the default) on the same roads."""
+    import csv as _csv
+
+    from tests.fuzz._cli import invoke
+
+    common = ["--vehicle", "half", "--strategies", "hinf", "--realizations", "2", "--duration", "0.3", "--workers",
+              "1", "--gain", "decentralised", "--seed", "2"]
+    code, out, err = invoke(["montecarlo", *common, "--json"], tmp_path)
+    assert code == 0, err
+    mc = json.loads(out)["strategies"]["hinf"]["body_acceleration"]["mean"]
+    code, _, err = invoke(["sweep", "--param", "alpha=4", *common, "--out", "sw", "-q"], tmp_path)
+    assert code == 0, err
+    rows = list(_csv.DictReader((tmp_path / "sw" / "sweep.csv").read_text().splitlines()))
+    vals = [float(r["body_acceleration"]) for r in rows if r["strategy"] == "hinf"]
+    assert np.mean(vals) == pytest.approx(mc, rel=1e-12)

@@ -460,8 +460,13 @@ class SweepResult:
 
 
 def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], workers=None, scheduler=None, out_dir=None,
-              progress=True, design_seed: int = 0, scheduler_timeout: float = 10.0) -> SweepResult:
-    """A grid over the named parameters; each point runs ``base.realizations`` roads of every strategy."""
+              progress=True, design_seed: int = 0, scheduler_timeout: float = 10.0,
+              redesign: str = "design") -> SweepResult:
+    """A grid over the named parameters; each point runs ``base.realizations`` roads of every strategy.
+
+    Sweeping ``alpha`` or ``beta`` redesigns the hinf/active gain at every point
+    (:func:`msrubber.study.build.design_gain` with ``redesign``: ``"design"``, centralised, or
+    ``"decentralised"`` for a half or full car)."""
     t0 = time.perf_counter()
     names = [n for n, _ in grid]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -481,24 +486,21 @@ def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], worke
     for v in {tuple(sorted(changes_at(dict(zip(names, pt))).items())) for pt in points}:
         replace(base, **dict(v))  # every grid point is validated before any design or simulation
     gains = {}
+    if redesign not in ("design", "decentralised"):
+        raise InputError(f"redesign = {redesign!r}; choose 'design' or 'decentralised'")
     if any(n in ("alpha", "beta") for n in names):
-        from ..control import LTIPlant, synthesize_sof_hinf
-        from ..vehicle import hinf_plant_matrices
-        from ..vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, vehicle_hinf_plant
+        from ..study.build import design_gain
 
-        model = None if base.vehicle_name == "quarter" and isinstance(base.vehicle, str) else load_vehicle(base.vehicle)
+        quarter = base.vehicle_name == "quarter" and isinstance(base.vehicle, str)
         for pt in points:
             vals = dict(zip(names, pt))
             ab = (vals.get("alpha", 4.0), vals.get("beta", 10.0))
             if ab in gains:
                 continue
-            if model is None:
-                gains[ab] = tuple(synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices(alpha=ab[0], beta=ab[1])),
-                                                      seed=design_seed).K.ravel())
-            else:  # the centralised vehicle design, bounded as in simulate --gain design (docs V2)
-                K = synthesize_sof_hinf(LTIPlant(**vehicle_hinf_plant(model, alpha=ab[0], beta=ab[1])),
-                                        seed=design_seed, max_gain_norm=VEHICLE_MAX_GAIN_NORM).K
-                gains[ab] = tuple(map(tuple, K))
+            # the quarter car's plant, or the vehicle's (bounded as in simulate --gain design, docs V2)
+            K = design_gain("quarter" if quarter else base.vehicle, redesign, alpha=ab[0], beta=ab[1],
+                            seed=design_seed).K
+            gains[ab] = tuple(K) if quarter else tuple(map(tuple, K))
     tasks, meta = [], {}
     for j, pt in enumerate(points):
         vals = dict(zip(names, pt))
@@ -510,7 +512,8 @@ def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], worke
             key = f"p{j:05d}r{i:06d}"
             tasks.append((key, (cfg, (i,))))  # the same roads at every grid point (paired across the grid)
             meta[key] = (vals, i)
-    job = {"base": base.to_dict(), "grid": [[n, list(v)] for n, v in grid], "design_seed": design_seed}
+    job = {"base": base.to_dict(), "grid": [[n, list(v)] for n, v in grid], "design_seed": design_seed,
+           **({"redesign": redesign} if redesign != "design" else {})}
     res = run_tasks(_mc_task, tasks, out_dir=out_dir, config=job, workers=workers, scheduler=scheduler,
                     progress=progress, desc="sweep", runs_per_task=len(base.strategies), warmup=_warmup,
                     scheduler_timeout=scheduler_timeout, valid=_valid_part(base.strategies))
