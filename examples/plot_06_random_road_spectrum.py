@@ -8,7 +8,6 @@ follows the spectrum inside ISO 8608's band.
 """
 
 import matplotlib.pyplot as plt
-import numpy as np
 from scipy import signal
 
 from msrubber.roads import random_road, road_psd

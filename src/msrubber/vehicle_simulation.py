@@ -26,7 +26,7 @@ from .parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from .roads import RoadProfile
 from .simulation import IntegratorOptions
 from .vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
-from .vehicle.comfort import AXIS_FACTORS, GRAVITY, vdv_of_weighted, weighted_acceleration
+from .vehicle.comfort import AXIS_FACTORS, vdv_of_weighted, weighted_acceleration
 from .vehicle.device import EQ30_MODULUS
 from .vehicle.model import VehicleModel, load_vehicle
 from .vehicle_kernel import KernelRun, KernelStatus, VehicleLaw, run_vehicle

@@ -887,6 +887,6 @@ def _staging_text(fit, staging) -> str:
             + ", ".join(f"{k} {rel(ours3, k):+.0f} %" for k in ("B_s", "delta1", "delta2", "delta3")) +
             (f"; {', '.join(far)} stay{'s' if len(far) == 1 else ''} outside 10 % at 2 % noise." if far else
              ": all within 10 %.") + corr_note +
-            f" At 0.5 % noise the same staging gives " + ", ".join(f"{k} {rel(low3, k):+.0f} %" for k in
+            " At 0.5 % noise the same staging gives " + ", ".join(f"{k} {rel(low3, k):+.0f} %" for k in
                                                                   ("B_s", "delta1", "delta2", "delta3")) +
             ": what the staged rounds need is less noise (or repeated measurements), not another staging.")
