@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .exceptions import InputError, LimitError
 
 __all__ = ["MAX_STRAIN_AMPLITUDE", "MAX_FIELD_T", "MAX_FREQUENCY_HZ", "MAX_SPEED_KMH", "MAX_MODULUS_PA",
            "MAX_LOSS_FACTOR", "MIN_DT_S", "MAX_RECORD_STEPS", "MAX_REALIZATIONS", "MAX_JOB_STEPS",
-           "MAX_SWEEP_POINTS", "MAX_GRID_POINTS", "MAX_SEED", "check_quantity", "check_record", "check_job",
-           "check_seed"]
+           "MAX_SWEEP_POINTS", "MAX_GRID_POINTS", "MAX_SEED", "VEHICLE_LIMITS", "check_quantity", "check_record",
+           "check_job", "check_seed", "check_vehicle_value"]
 
 #: shear strain amplitude [-]: far beyond the break of any filled elastomer (a few hundred per cent)
 MAX_STRAIN_AMPLITUDE = 10.0
@@ -48,6 +50,65 @@ MAX_SWEEP_POINTS = 100_000
 MAX_GRID_POINTS = 2_000_000
 #: largest seed (numpy's SeedSequence takes any non-negative integer; 2**64 - 1 keeps files portable)
 MAX_SEED = 2**64 - 1
+
+#: vehicle and device values (vehicle files, study files, the API's builders): kind -> (unit, lowest,
+#: highest). Generous on purpose, to catch wrong units (g for kg, mm for m, N/mm for N/m) and typing errors,
+#: not to second-guess a design. ``lowest`` is the bound of a value that must be positive; stiffness and
+#: damping in parallel may be 0.
+VEHICLE_LIMITS = {
+    # the heaviest haul truck, loaded, is about 8e5 kg; a scale model's wheel is a few grams
+    "mass": ("kg", 1e-3, 1e6),
+    # a 1e6 kg body with a radius of gyration of 10 m
+    "inertia": ("kg m^2", 1e-6, 1e8),
+    # axle distances and tracks: road trains stay within 50 m
+    "length": ("m", 1e-3, 50.0),
+    # tires and springs: 1e9 N/m is a steel rail contact; vehicle tires are 1e5-1e7 N/m
+    "stiffness": ("N/m", 1e-3, 1e9),
+    # suspension dampers are 1e2-1e5 N s/m
+    "damping": ("N s/m", 0.0, 1e7),
+    # MS-rubber layers: 10 um films to 1 m blocks
+    "thickness": ("m", 1e-5, 1.0),
+    # sheared area of one layer
+    "area": ("m^2", 1e-8, 10.0),
+    # layers (and stacks) of one device
+    "layers": ("-", 1, 1000),
+}
+
+
+def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False, error=InputError) -> float | int:
+    """A vehicle or device value of ``kind`` (a key of :data:`VEHICLE_LIMITS`) as a number within its
+    limits; ``allow_zero`` admits 0 below the lowest positive value (a parallel spring or damper that is
+    absent). ``layers`` must be an integer. A JSON boolean or string is not a number.
+
+    Raises
+    ------
+    InputError
+        (or ``error``) naming the value, its unit and the limit that it breaks.
+    """
+    unit, low, high = VEHICLE_LIMITS[kind]
+    if isinstance(value, bool) or isinstance(value, (str, bytes)) or value is None:
+        raise error(f"{name} = {value!r} is not a number [{unit}]")
+    if kind == "layers":
+        if not isinstance(value, (int, np.integer)):
+            raise error(f"{name} = {value!r} must be a positive integer")
+        v = int(value)
+    else:
+        try:
+            v = float(value)
+        except (TypeError, ValueError, OverflowError):
+            raise error(f"{name} = {value!r} is not a number [{unit}]") from None
+        if not math.isfinite(v):
+            raise error(f"{name} = {value!r} is not finite [{unit}]")
+    if allow_zero and v == 0:
+        return v
+    u = "" if unit == "-" else f" {unit}"
+    shown = str(v) if kind == "layers" else f"{v:g}"
+    if v < low:
+        raise error(f"{name} = {shown}{u} is below the limit of {low:g}{u}{' (or 0)' if allow_zero else ''} "
+                    f"(msrubber.limits.VEHICLE_LIMITS[{kind!r}])")
+    if v > high:
+        raise error(f"{name} = {shown}{u} is above the limit of {high:g}{u} (msrubber.limits.VEHICLE_LIMITS[{kind!r}])")
+    return v
 
 
 def check_quantity(name: str, value, unit: str, *, low: float | None = None, high: float | None = None,

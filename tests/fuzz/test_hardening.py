@@ -388,6 +388,54 @@ def test_physically_meaningless_values(tmp_path):
     refused(tmp_path, "modulus", "--field", "4", needle="--field")
 
 
+@pytest.mark.parametrize("change, needle", [
+    ({"body_mass": True}, "body_mass = True is not a number [kg]"),
+    ({"body_mass": "1500"}, "body_mass = '1500' is not a number [kg]"),
+    ({"body_mass": None}, "body_mass = None is not a number"),
+    ({"body_mass": 1e9}, "body_mass = 1e+09 kg is above the limit of 1e+06 kg"),
+    ({"wheel_mass": 1e-9}, "wheel_mass = 1e-09 kg is below the limit"),
+    ({"tire_stiffness": 1e30}, "tire_stiffness = 1e+30 N/m is above the limit of 1e+09 N/m"),
+    ({"device": {"layers": 1000000000}}, "device.layers = 1000000000 is above the limit of 1000"),
+    ({"device": {"layers": 10.0}}, "device.layers = 10.0 must be a positive integer"),
+    ({"device": {"layers": True}}, "device.layers = True is not a number"),
+    ({"device": {"layer_thickness": 1e-30}}, "device.layer_thickness = 1e-30 m is below the limit of 1e-05 m"),
+    ({"device": {"layer_area": 1e3}}, "device.layer_area = 1000 m^2 is above the limit of 10 m^2"),
+    ({"device": {"damping": 1e12}}, "device.damping = 1e+12 N s/m is above the limit"),
+    ({"device": {"parallel_stiffness": -1.0}}, "device.parallel_stiffness = -1 N/m is below the limit"),
+])
+def test_vehicle_file_values_that_mean_nothing(tmp_path, change, needle):
+    """A JSON boolean, string or null is not a number, and vehicle and device values have physical limits
+    (msrubber.limits.VEHICLE_LIMITS), named in the message with the key and the file."""
+    car = {"type": "quarter", **change}
+    err = refused(tmp_path, "simulate", "--vehicle", "car.json", "--road", "bump", "--duration", "0.05",
+                  files={"car.json": json.dumps(car)}, needle=needle)
+    assert "car.json" in err
+
+
+def test_half_and_full_car_values_have_limits(tmp_path):
+    half = {"type": "half", "body_mass": 900.0, "pitch_inertia": 1200.0, "front_distance": 1.1, "rear_distance": 1.4}
+    refused(tmp_path, "simulate", "--vehicle", "car.json", "--road", "bump", "--duration", "0.05",
+            files={"car.json": json.dumps({**half, "front_distance": 1100.0})},
+            needle="front_distance = 1100 m is above the limit of 50 m")
+    refused(tmp_path, "simulate", "--vehicle", "car.json", "--road", "bump", "--duration", "0.05",
+            files={"car.json": json.dumps({**half, "pitch_inertia": 1e12})}, needle="pitch_inertia = 1e+12 kg m^2")
+    refused(tmp_path, "simulate", "--vehicle", "car.json", "--road", "bump", "--duration", "0.05",
+            files={"car.json": json.dumps({**half, "rear": {"device": {"stacks": 0}}})},
+            needle="rear.device.stacks = 0 is below the limit of 1")
+
+
+def test_structure_errors_print_numbers_not_reprs(tmp_path):
+    from msrubber import InputError
+    from msrubber.control import GainStructure
+
+    with pytest.raises(InputError) as exc:
+        GainStructure.from_spec({"mask": [[2, 1]]}, shape=(1, 2))
+    assert "mask[0][0] = 2;" in str(exc.value) and "np.float64" not in str(exc.value)
+    with pytest.raises(InputError) as exc:
+        GainStructure(mask=np.array([[True, False]]), fixed=np.array([[5.0, 0.0]]))
+    assert "fixed[0][0] = 5 but" in str(exc.value) and "np.float64" not in str(exc.value)
+
+
 # ----------------------------------------------------------------------------------- processes
 def run_sub(*args, env=None, **kw):
     e = dict(os.environ, **(env or {}))
@@ -467,13 +515,20 @@ def test_cache_key_follows_every_kernel_source(tmp_path, monkeypatch):
     assert nb.kernel_digest() != a
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("workers, delay", [(1, 0.0), (1, 0.6), (2, 0.3)])
 def test_ctrl_c_exits_130_and_leaves_no_partial_file(tmp_path, workers, delay):
-    """Interrupts land anywhere: in Python, in a compiled kernel (numba re-raises them wrapped), in a worker."""
+    """Interrupts land anywhere: in Python, in a compiled kernel (numba re-raises them wrapped), in a worker.
+
+    The child gets the default SIGINT disposition: a suite run as a background job (``pytest &``,
+    ``nohup``) inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler."""
     env = {k: v for k, v in os.environ.items() if k != "MSRUBBER_DEBUG"}
     p = subprocess.Popen([sys.executable, "-m", "msrubber", "montecarlo", "--realizations", "100000", "--workers",
                           str(workers), "--out", "job"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env)
+                         text=True, env=env, preexec_fn=_default_sigint)
     deadline = time.time() + 180
     while not list((tmp_path / "job" / "parts").glob("*.json")) and time.time() < deadline and p.poll() is None:
         time.sleep(0.05)

@@ -122,6 +122,7 @@ BROKEN = [
     (BASE.replace('kind = "bump"', 'kind = "random"\nclass = "C"\ngq = 1e-6'), "roads[0].gq", "not both"),
     (BASE.replace('kind = "bump"', 'kind = "file"'), "roads[0]", "needs file"),
     (BASE.replace('kind = "bump"', 'kind = "file"\nfile = "nope.csv"'), "roads[0].file", "no such file"),
+    (BASE.replace('kind = "bump"', 'kind = "file"\nfile = "."'), "roads[0].file", "is a folder"),
     (BASE + '\n[[roads]]\nname = "b"\nkind = "bump"\n', "roads[1].name", "another road"),
     (BASE.replace('["passive-off"]', '["passive-of"]'), "control.strategies", "did you mean 'passive-off'"),
     (BASE.replace('["passive-off"]', '["hinf", "hinf"]'), "control.strategies", "named twice"),
@@ -271,6 +272,31 @@ def test_field_range_lower_bound_is_passive_off(tmp_path):
     fields = np.array([float(r.split(",")[i]) for r in cols[1:]])
     assert np.all(fields == 0.2)
     assert res.results["b"]["passive-off"]["coil_energy_J"]["mean"] > 0
+
+
+def test_two_file_roads_keep_their_names(tmp_path):
+    """Each file road is run, reported and written under its own name (a loop over the road's file keys
+    once renamed every file road "right_file", and refused a second one as a duplicate name)."""
+    from msrubber.study.pipeline import run_study
+
+    t = np.arange(0.0, 0.5, 1e-3)
+    (tmp_path / "cobbles.csv").write_text("time_s,elevation_m\n" + "".join(
+        f"{x:.6f},{0.01 * np.sin(2 * np.pi * 12 * x):.9f}\n" for x in t))
+    (tmp_path / "ramp.csv").write_text("time_s,elevation_m\n" + "".join(f"{x:.6f},{0.02 * x:.9f}\n" for x in t))
+    text = BASE.replace('name = "b"\nkind = "bump"\n', 'name = "cobbles"\nkind = "file"\nfile = "cobbles.csv"\n'
+                        '\n[[roads]]\nname = "ramp"\nkind = "file"\nfile = "ramp.csv"\n')
+    (tmp_path / "s.toml").write_text(text)
+    st = load_study(tmp_path / "s.toml")
+    assert [r.name for r in st.roads] == ["cobbles", "ramp"]
+    res = run_study(st, tmp_path / "o")
+    assert set(res.results) == {"cobbles", "ramp"}
+    for name in ("cobbles", "ramp"):
+        assert (tmp_path / "o" / "roads" / name / "passive-off.csv").is_file()
+    a = res.results["cobbles"]["passive-off"]["body_acceleration"]["mean"]
+    b = res.results["ramp"]["passive-off"]["body_acceleration"]["mean"]
+    assert a > 10 * b > 0  # the 12 Hz cobbles shake the body, the slow ramp barely does
+    rows = (tmp_path / "o" / "results.csv").read_text().splitlines()
+    assert {r.split(",")[0] for r in rows[1:]} == {"cobbles", "ramp"}
 
 
 def test_a_failing_run_leaves_no_report(study_dir):

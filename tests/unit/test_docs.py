@@ -42,3 +42,22 @@ def test_the_vehicle_file_example_of_the_data_format_loads():
     for b in structures:
         st = GainStructure.from_spec(b)
         assert st.n_free == 3 and st.expand([1.0, 2.0, 3.0])[1, 3] == 1500.0
+
+
+def test_ci_runs_the_readme_test_command_in_a_fresh_venv():
+    """CI checks what a new user gets: .ci/run makes a virtual environment and runs the README's test
+    command (the Quick start's second block) in it."""
+    import re
+
+    root = Path(__file__).parents[2]
+    if not (root / ".ci" / "run").exists():
+        pytest.skip("not running from a checkout")
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    quick = readme.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```bash\n(.*?)```", quick, re.S)
+    assert len(blocks) == 2 and "msrubber reproduce" in blocks[0]
+    install, test = (c.strip() for c in blocks[1].strip().split("&&"))
+    ci = (root / ".ci" / "run").read_text(encoding="utf-8")
+    assert "-m venv" in ci and "/bin/activate" in ci
+    assert install.replace("pip install", "pip install --quiet") in ci
+    assert re.search(rf"^{re.escape(test)}$", ci, re.M)

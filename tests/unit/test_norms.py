@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+from msrubber import SolverError
 from msrubber.control import LTIPlant, synthesize_sof_hinf
 from msrubber.control.norms import hinf_norm, sigma_max
 from msrubber.vehicle import hinf_plant_matrices
@@ -67,21 +68,40 @@ def test_closed_form_first_order():
 
 
 def test_fallback_when_ab13dd_fails(monkeypatch):
+    """AB13DD's failure on this loop ('the QR algorithm did not converge' at tol 1e-10) depends on the
+    processor's rounding, so it is made to happen here: the chain then takes AB13DD at 1e-8, and with
+    both failing the Bruinsma-Steinbuch iteration, each giving the loop's norm (checked against a
+    peak-refined dense sweep, independent of both algorithms)."""
     import slycot
 
     M = {k: np.array(v) for k, v in AB13DD_FAILS.items()}
-    with pytest.raises(slycot.exceptions.SlycotError):  # the failure as python-control's call made it
-        slycot.ab13dd("C", "I", "N", "D", 4, 1, 3, M["A"], np.eye(4), M["B"], M["C"], M["D"], tol=1e-10)
-    ref = hinf_norm(M["A"], M["B"], M["C"], M["D"], method="bbbs").norm
-    assert hinf_norm(M["A"], M["B"], M["C"], M["D"]).norm == pytest.approx(ref, rel=1e-8)
-    assert ref == pytest.approx(8.46137117, rel=1e-7)
+    A, B, C, D = M["A"], M["B"], M["C"], M["D"]
+    w = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, 20001)])
+    swept, w_peak = max((sigma_max(A, B, C, D, x), x) for x in w)
+    fine = np.linspace(w_peak * 0.999, w_peak * 1.001, 2001)
+    truth = max(sigma_max(A, B, C, D, x) for x in fine)
+    real = slycot.ab13dd
+    calls = []
+
+    def fails_at_tight_tolerance(*args, tol, **kwargs):
+        calls.append(tol)
+        if tol < 1e-9:
+            raise slycot.exceptions.SlycotArithmeticError("The QR algorithm did not converge", 1)
+        return real(*args, tol=tol, **kwargs)
+
+    monkeypatch.setattr(slycot, "ab13dd", fails_at_tight_tolerance)
+    res = hinf_norm(A, B, C, D)
+    assert calls == [1e-10, 1e-8] and res.method == "slycot-tol1e-8"
+    assert res.norm == pytest.approx(truth, rel=1e-7)
 
     def broken(*args, **kwargs):
         raise slycot.exceptions.SlycotArithmeticError("The QR algorithm did not converge", 1)
 
     monkeypatch.setattr(slycot, "ab13dd", broken)
-    res = hinf_norm(M["A"], M["B"], M["C"], M["D"])
-    assert res.method == "bbbs" and res.norm == pytest.approx(ref, rel=1e-12)
+    res = hinf_norm(A, B, C, D)
+    assert res.method == "bbbs" and res.norm == pytest.approx(truth, rel=1e-7)
+    with pytest.raises(SolverError, match="QR algorithm did not converge"):
+        hinf_norm(A, B, C, D, method="slycot")
 
 
 @pytest.mark.slow
@@ -154,6 +174,66 @@ def test_a_peak_that_ab13dd_misses_is_found(name, rel):
         res = closed_loop_hinf_norm(plant, np.array(K), method=method)
         assert res.norm == pytest.approx(truth, rel=rel), method
     assert hinf_norm(A, B, C, D).method != "slycot"  # the unchecked answer is not the one returned
+
+
+def refined_sweep(A, B, C, D):
+    """The peak of a dense log sweep (with the poles' frequencies), refined by a bounded scalar search
+    between the grid neighbours of its three highest local maxima: a value the response reaches,
+    computed without the Hamiltonian or SLICOT."""
+    from scipy.optimize import minimize_scalar
+
+    poles = np.linalg.eigvals(A)
+    w = np.unique(np.concatenate([[0.0], np.geomspace(1e-5, 1e5, 100001), np.abs(poles.imag), np.abs(poles)]))
+    n = A.shape[0]
+    M = (1j * w)[:, None, None] * np.eye(n) - A
+    s = np.linalg.svd(C @ np.linalg.solve(M, np.broadcast_to(B, (w.size,) + B.shape)) + D, compute_uv=False)[:, 0]
+    best = float(s.max())
+    inner = 1 + np.nonzero((s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:]))[0]
+    for j in inner[np.argsort(-s[inner])][:3]:
+        r = minimize_scalar(lambda x: -sigma_max(A, B, C, D, x), bounds=(w[j - 1], w[j + 1]), method="bounded",
+                            options=dict(xatol=1e-14 * w[j + 1]))
+        best = max(best, -float(r.fun))
+    return max(best, float(np.linalg.norm(D, 2)))
+
+
+def _check_cases():
+    import json
+    from pathlib import Path
+
+    from msrubber.control.plant import closed_loop_matrices
+
+    data = json.loads((Path(__file__).resolve().parents[1] / "data" / "compleib_extra.json").read_text())
+    for name in ("TF1", "DIS5"):  # closed loops in the plant's own coordinates, as closed_loop_hinf_norm has them
+        plant = LTIPlant.from_dict(data["plants"][name])
+        yield name, closed_loop_matrices(plant, np.array(data["gains"][name]["K"]))
+    for seed in range(6):
+        yield f"random-{seed}", random_stable(np.random.default_rng(500 + seed))
+
+
+@pytest.mark.parametrize("case", list(_check_cases()), ids=lambda c: c[0])
+def test_every_low_claim_is_refuted(case, monkeypatch):
+    """The check of an AB13DD answer, without SLICOT's own answer: AB13DD is made to claim a value below
+    the true peak by 50 % down to 1e-5 (the check's level is 1e-6 above a claim), and the returned norm
+    is then the peak to 1e-6, from the fallback; the true value itself is accepted as SLICOT's. On TF1
+    the Hamiltonian's eigenvalues leave the imaginary axis (a check of on-axis crossings alone accepted
+    claims 5 % and 0.1 % below), on DIS5 the feedthrough exceeds a claim 50 % below."""
+    import slycot
+
+    _, (A, B, C, D) = case
+    truth = refined_sweep(A, B, C, D)
+    claim = {}
+
+    def claims(*args, tol, **kwargs):
+        return claim["g"], 1.0
+
+    monkeypatch.setattr(slycot, "ab13dd", claims)
+    for f in (0.5, 0.8, 0.9, 0.95, 0.99, 0.999, 0.9999, 1 - 1e-5):
+        claim["g"] = truth * f
+        res = hinf_norm(A, B, C, D)
+        assert res.method == "bbbs", f
+        assert res.norm == pytest.approx(truth, rel=1e-6), f
+    claim["g"] = truth * (1 + 1e-7)
+    assert hinf_norm(A, B, C, D).method == "slycot"
 
 
 @pytest.mark.parametrize("seed", range(30))

@@ -439,7 +439,7 @@ class _Objective:
         loops = []
         for sp in self.sc.plants:
             try:
-                res = closed_loop_hinf_norm(sp, Ks, method="auto")
+                res = closed_loop_hinf_norm(sp, Ks, method="auto", check="fast")
             except SolverError:  # every norm algorithm failed at this trial gain: reject the point
                 return None
             if not res.stable or not math.isfinite(res.norm):

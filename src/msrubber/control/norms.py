@@ -113,35 +113,85 @@ def _crossings(A, B, C, D, g: float, scale: float) -> np.ndarray:
     return np.sort(np.unique(np.abs(lam[on_axis].imag)))
 
 
-def _exceeds(A, B, C, D, g: float) -> tuple[float, float] | None:
-    """A frequency response value above ``g (1 + 1e-6)``, if the Hamiltonian shows one: ``(value, w)``,
-    else None. The check that a claimed norm ``g`` is not below the true one."""
+def _sigma_batch(A, B, C, D, w: np.ndarray) -> np.ndarray:
+    """Largest singular value of ``G(j w)`` at every frequency of ``w`` [rad/s] (one batched solve);
+    ``-inf`` where the response cannot be evaluated."""
+    n = A.shape[0]
+    M = (1j * w)[:, None, None] * np.eye(n) - A
+    T = C @ np.linalg.solve(M, np.broadcast_to(B, (w.size,) + B.shape)) + D
+    s = np.linalg.svd(T, compute_uv=False)[:, 0]
+    return np.where(np.isfinite(s), s, -np.inf)
+
+
+#: local maxima of the candidate frequencies that the thorough check refines [-]
+REFINED_MAXIMA = 3
+
+
+def _exceeds(A, B, C, D, g: float, refine: bool = True) -> tuple[float, float] | None:
+    """A frequency response value above ``g (1 + 1e-6)``, if one is found: ``(value, w)``, else None.
+    The check that a claimed norm ``g`` is not below the true one.
+
+    In exact arithmetic the Hamiltonian at the level has imaginary eigenvalues exactly when the response
+    exceeds it, at the frequencies where it crosses the level. Computed, they can leave the axis by far
+    more than any tolerance on an ill-conditioned loop (COMPleib TF1 in its own coordinates: real parts
+    7 % of the modulus at a level 5 % below the peak), so every eigenvalue's imaginary part is a
+    candidate frequency, with the poles' frequencies (``|Im p|`` and ``|p|``), 0, a point beyond the
+    largest candidate (the level set can be unbounded on one side of its crossings) and the midpoints of
+    neighbouring candidates; they are evaluated in one batched solve. ``refine`` then zooms into the
+    :data:`REFINED_MAXIMA` highest local maxima of those values (a shrinking 7-point grid between each
+    maximum's neighbours, until the grid is flat to 1e-9), so that a claim below a sharp peak by more than
+    the level's 1e-6 is refuted even where no candidate lands on the peak; without it (the optimiser's
+    inner loop) the check costs one eigenvalue problem and one batched solve."""
     d_norm = float(np.linalg.norm(D, 2)) if D.any() else 0.0
     level = g * (1.0 + 1e-6)
-    if not level > d_norm * (1.0 + 1e-9) or not math.isfinite(level):
+    if not math.isfinite(level):
         return None
-    try:  # the Hamiltonian's own size sets the tolerance (its norm bounds A's spectral radius)
-        cross = _crossings(A, B, C, D, level, 1.0)
+    if d_norm > level:  # the response tends to sigma(D) at infinite frequency
+        return d_norm, math.inf
+    if not level > d_norm * (1.0 + 1e-9):
+        return None
+    try:
+        lam = np.linalg.eigvals(_hamiltonian(A, B, C, D, level))
+        poles = np.linalg.eigvals(A)
     except (np.linalg.LinAlgError, ValueError):
         return None
-    if cross.size == 0:
-        return None
-    pts = np.concatenate([cross, 0.5 * (cross[:-1] + cross[1:])]) if cross.size > 1 else cross
+    cand = np.unique(np.concatenate([[0.0], np.abs(lam.imag), np.abs(poles.imag), np.abs(poles)]))
+    cand = cand[np.isfinite(cand)]
+    pts = np.unique(np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:]), [2.0 * cand[-1] + 1.0]]))
     try:  # one batched evaluation: a plant with many lightly damped modes gives many candidates
-        n = A.shape[0]
-        M = (1j * pts)[:, None, None] * np.eye(n) - A
-        T = C @ np.linalg.solve(M, np.broadcast_to(B, (pts.size,) + B.shape)) + D
-        s = np.linalg.svd(T, compute_uv=False)[:, 0]
+        s = _sigma_batch(A, B, C, D, pts)
     except (np.linalg.LinAlgError, ValueError):  # not a value the response reaches: no refutation
         return None
-    s = np.where(np.isfinite(s), s, -np.inf)
     i = int(np.argmax(s))
-    return (float(s[i]), float(pts[i])) if s[i] > level else None
+    if s[i] > level:
+        return float(s[i]), float(pts[i])
+    if not refine:
+        return None
+    inner = (s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:])
+    peaks = np.concatenate([[0] if s[0] >= s[1] else [], 1 + np.nonzero(inner)[0]]).astype(int)
+    for j in peaks[np.argsort(-s[peaks])][:REFINED_MAXIMA]:
+        lo, hi = pts[max(j - 1, 0)], pts[min(j + 1, pts.size - 1)]
+        for _ in range(60):
+            grid = np.linspace(lo, hi, 7)
+            try:
+                v = _sigma_batch(A, B, C, D, grid)
+            except (np.linalg.LinAlgError, ValueError):
+                break
+            k = int(np.argmax(v))
+            if v[k] > level:
+                return float(v[k]), float(grid[k])
+            lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, 6)]
+            if hi - lo <= 1e-12 * hi or v[k] - v.min() <= 1e-9 * v[k]:  # flat to well below the level's 1e-6
+                break
+    return None
 
 
-def _bbbs(A, B, C, D, tol: float = 1e-10, max_iter: int = 60, start=None) -> tuple[float, float]:
+def _bbbs(A, B, C, D, tol: float = 1e-10, max_iter: int = 60, start=None, refine: bool = True) -> tuple[float, float]:
     """Two-step (Bruinsma-Steinbuch) level-set iteration; returns ``(norm, peak frequency)``. ``start``,
-    a ``(value, frequency)`` that the response reaches, raises the starting lower bound."""
+    a ``(value, frequency)`` that the response reaches, raises the starting lower bound. Where the
+    iteration finds no crossing above its lower bound, the check of :func:`_exceeds` (``refine`` as
+    there) may still find a higher value (crossings that the eigenvalue solver moved off the axis), and
+    the iteration goes on from it."""
     ev = np.linalg.eigvals(A)
     d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
     # starting lower bound: the feedthrough, DC, and the frequencies of the poles (the paper's choice:
@@ -161,21 +211,23 @@ def _bbbs(A, B, C, D, tol: float = 1e-10, max_iter: int = 60, start=None) -> tup
         g = (1.0 + 2.0 * tol) * g_lo
         # the lower bound is always a value that G attains
         on_axis = _crossings(A, B, C, D, g, scale)
-        if on_axis.size == 0:
-            return g_lo, w_peak
-        pts = 0.5 * (on_axis[:-1] + on_axis[1:]) if on_axis.size > 1 else on_axis
         best = g_lo
-        for w in np.concatenate([pts, on_axis]):
-            s = sigma_max(A, B, C, D, float(w))
-            if s > best:
-                best, w_best = s, float(w)
-        if best <= g_lo * (1.0 + tol):  # no interval above the level: converged to the tolerance
-            return g_lo, w_peak
+        if on_axis.size:
+            pts = 0.5 * (on_axis[:-1] + on_axis[1:]) if on_axis.size > 1 else on_axis
+            for w in np.concatenate([pts, on_axis]):
+                s = sigma_max(A, B, C, D, float(w))
+                if s > best:
+                    best, w_best = s, float(w)
+        if best <= g_lo * (1.0 + tol):  # no interval above the level: converged, unless the check finds one
+            above = _exceeds(A, B, C, D, g_lo, refine=refine)
+            if above is None:
+                return g_lo, w_peak
+            best, w_best = above
         g_lo, w_peak = best, w_best
     return g_lo, w_peak
 
 
-def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10) -> HinfNorm:
+def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10, check: str = "thorough") -> HinfNorm:
     """H-infinity norm of ``(A, B, C, D)``, for a system whose poles are all in the open left half-plane.
 
     Parameters
@@ -190,6 +242,11 @@ def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10) -> HinfNorm:
         is a failure, and the Bruinsma-Steinbuch iteration then starts from the higher value found.
     tol : float
         Relative accuracy of the norm [-].
+    check : {"thorough", "fast"}
+        How an AB13DD answer is checked: ``thorough`` evaluates the response at every Hamiltonian
+        eigenvalue's frequency and the poles' and refines the highest local maxima, so that an answer
+        more than 1e-6 below the peak is refuted; ``fast`` (the optimiser's inner loop) skips the
+        refinement.
 
     Returns
     -------
@@ -203,6 +260,8 @@ def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10) -> HinfNorm:
     A, B, C, D = (np.asarray(M, dtype=float) for M in (A, B, C, D))
     if method not in ("auto", "slycot", "bbbs"):
         raise InputError(f"method = {method!r}; choose 'auto', 'slycot' or 'bbbs'")
+    if check not in ("thorough", "fast"):
+        raise InputError(f"check = {check!r}; choose 'thorough' or 'fast'")
     errors = []
     start = None  # a value that the response reaches, where AB13DD's answer was refuted
     if method in ("auto", "slycot"):
@@ -222,7 +281,7 @@ def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10) -> HinfNorm:
             # AB13DD can miss the peak and return a lower local one (COMPleib DIS5 at tol 1e-10: 864.6
             # where the response reaches 1278.1); the Hamiltonian at a level just above its answer has
             # no imaginary eigenvalue exactly when no frequency exceeds it
-            above = _exceeds(A, B, C, D, float(g))
+            above = _exceeds(A, B, C, D, float(g), refine=check == "thorough")
             if above is None:
                 return HinfNorm(float(g), float(w), label)
             errors.append(f"AB13DD (tol {t:g}): {float(g):.6g} is below the response at {above[1]:.6g} rad/s "
@@ -232,7 +291,7 @@ def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10) -> HinfNorm:
         if method == "slycot":
             raise SolverError("H-infinity norm failed: " + "; ".join(errors))
     try:
-        g, w = _bbbs(A, B, C, D, tol=tol, start=start)
+        g, w = _bbbs(A, B, C, D, tol=tol, start=start, refine=check == "thorough")
         if math.isfinite(g):
             return HinfNorm(float(g), float(w), "bbbs")
         errors.append(f"Bruinsma-Steinbuch: non-finite result {g!r}")

@@ -190,14 +190,15 @@ class ClosedLoopNorm:
     peak_frequency: float
 
 
-def closed_loop_hinf_norm(plant: LTIPlant, K, method: str = "auto") -> ClosedLoopNorm:
+def closed_loop_hinf_norm(plant: LTIPlant, K, method: str = "auto", check: str = "thorough") -> ClosedLoopNorm:
     """Exact H-infinity norm of the closed loop ``u = K y``, independent of any LMI.
 
     ``method``: ``"auto"`` (SLICOT AB13DD, with the Bruinsma-Steinbuch iteration of
     :mod:`msrubber.control.norms` as a fallback when AB13DD fails or its answer is refuted), ``"slycot"``
     or ``"bbbs"`` (one algorithm only), or ``"control"`` (the larger of python-control's
     ``norm(sys, 'inf')`` and ``"auto"``: both return a value that the response reaches, and either can
-    miss the peak on an ill-conditioned loop).
+    miss the peak on an ill-conditioned loop). ``check``: how an AB13DD answer is checked
+    (:func:`msrubber.control.norms.hinf_norm`; ``"fast"`` in the optimiser's inner loop).
 
     Raises
     ------
@@ -217,7 +218,7 @@ def closed_loop_hinf_norm(plant: LTIPlant, K, method: str = "auto") -> ClosedLoo
     if method == "control":
         import control as ct
 
-        res = hinf_norm(Acl, Bcl, Ccl, Dcl, method="auto")
+        res = hinf_norm(Acl, Bcl, Ccl, Dcl, method="auto", check=check)
         try:
             value = float(ct.norm(ct.ss(Acl, Bcl, Ccl, Dcl), "inf", tol=1e-10, print_warning=False))
         except Exception:  # noqa: BLE001 - slycot raises several classes; the auto chain has answered
@@ -229,7 +230,7 @@ def closed_loop_hinf_norm(plant: LTIPlant, K, method: str = "auto") -> ClosedLoo
         return ClosedLoopNorm(value, True, alpha, res.peak_frequency)
     if method not in ("auto", "slycot", "bbbs"):
         raise InputError(f"method = {method!r}; choose 'auto', 'slycot', 'bbbs' or 'control'")
-    res = hinf_norm(Acl, Bcl, Ccl, Dcl, method=method)
+    res = hinf_norm(Acl, Bcl, Ccl, Dcl, method=method, check=check)
     return ClosedLoopNorm(res.norm, True, alpha, res.peak_frequency)
 
 

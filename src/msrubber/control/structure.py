@@ -53,7 +53,7 @@ class GainStructure:
         bad = np.argwhere(mask & (fixed != 0.0))
         if bad.size:
             i, j = (int(v) for v in bad[0])
-            raise InputError(f"structure: fixed[{i}][{j}] = {fixed[i, j]!r} but the entry is free (mask 1); "
+            raise InputError(f"structure: fixed[{i}][{j}] = {float(fixed[i, j]):g} but the entry is free (mask 1); "
                              "give 0 there or fix the entry")
         mask.flags.writeable = False
         fixed.flags.writeable = False
@@ -133,7 +133,7 @@ class GainStructure:
             fixed = np.zeros_like(mask)
         if not np.all((mask == 0) | (mask == 1)):
             i, j = (int(v) for v in np.argwhere((mask != 0) & (mask != 1))[0])
-            raise InputError(f"{where}: mask[{i}][{j}] = {mask[i, j]!r}; use 1 for a free entry and 0 for a fixed one")
+            raise InputError(f"{where}: mask[{i}][{j}] = {float(mask[i, j]):g}; use 1 for a free entry and 0 for a fixed one")
         if fixed.shape != mask.shape:
             raise DimensionError(f"{where}: fixed has shape {fixed.shape}, the mask {mask.shape}")
         if shape is not None and mask.shape != tuple(shape):

@@ -451,7 +451,7 @@ def _check_grid(strain_amplitude, field, frequency):
             raise InputError(f"{name} = {value!r} is not a number [{unit}]") from None
         if not np.all(np.isfinite(arr)):
             bad = arr.ravel()[np.argmax(~np.isfinite(arr.ravel()))]
-            raise InputError(f"{name} = {bad!r} is not finite [{unit}]")
+            raise InputError(f"{name} = {float(bad)!r} is not finite [{unit}]")
         arrays.append(arr)
     g0, B, f = arrays
     if np.any(g0 <= 0):

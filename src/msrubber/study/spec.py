@@ -202,6 +202,8 @@ class _Section:
             self.fail(name, v, "must be a file path (relative to the study file)")
         p = Path(v).expanduser()
         p = p if p.is_absolute() else base / p
+        if p.is_dir():
+            self.fail(name, v, f"is a folder, not a file ({p})")
         if not p.is_file():
             self.fail(name, v, f"no such file ({p})")
         return str(p)
@@ -314,6 +316,8 @@ def _material(sec: _Section, base: Path, seed: int):
         if params not in available_parameter_sets():
             p = Path(params).expanduser()
             p = p if p.is_absolute() else base / p
+            if p.is_dir():
+                sec.fail("params", params, f"is a folder, not a parameter-set name or a file ({p})")
             if not p.is_file():
                 sec.fail("params", params, f"neither a parameter-set name ({', '.join(available_parameter_sets())}) "
                                            f"nor a file ({p})")
@@ -452,9 +456,9 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         if kw["right_file"] is not None and vehicle_type != "full":
             sec.fail("right_file", sec.data["right_file"], "a right-hand track needs a full car")
         v = None if speed is None else speed / 3.6
-        for name in ("file", "right_file"):
-            if kw[name] is not None:
-                _deep(sec, name, kw[name], lambda f: road_from_csv(f, dt=step, speed=v, duration=duration))
+        for key in ("file", "right_file"):
+            if kw[key] is not None:
+                _deep(sec, key, kw[key], lambda f: road_from_csv(f, dt=step, speed=v, duration=duration))
         if speed is None and vehicle_type in ("half", "full"):
             sec.fail(None, sec.data, "a road file under a half or full car needs speed_kmh (the rear axle meets "
                                      "the road wheelbase / speed later)")

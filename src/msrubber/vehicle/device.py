@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..exceptions import ParameterError
+from ..limits import check_vehicle_value
 
 __all__ = ["MSRubberDevice", "WANG2021_DEVICE"]
 
@@ -44,18 +43,12 @@ class MSRubberDevice:
     source: str = "Wang et al. (2021) Front. Mater. 8:659780, Sec. 4.1, Eq. (30)"
 
     def __post_init__(self):
-        if int(self.layers) != self.layers or int(self.stacks) != self.stacks or self.layers < 1 or self.stacks < 1:
-            raise ParameterError(f"layers = {self.layers!r} and stacks = {self.stacks!r} must be positive integers")
+        for key, kind in (("layers", "layers"), ("stacks", "layers"), ("layer_thickness", "thickness"),
+                          ("layer_area", "area"), ("parallel_stiffness", "stiffness"), ("damping", "damping")):
+            check_vehicle_value(f"device {key}", getattr(self, key), kind,
+                                allow_zero=key in ("parallel_stiffness", "damping"), error=ParameterError)
         if self.layers % self.stacks:
             raise ParameterError(f"layers = {self.layers} is not a multiple of stacks = {self.stacks}")
-        for key in ("layer_thickness", "layer_area"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > 0):
-                raise ParameterError(f"device {key} = {v!r} must be > 0")
-        for key in ("parallel_stiffness", "damping"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v >= 0):
-                raise ParameterError(f"device {key} = {v!r} must be >= 0")
 
     @property
     def strain_per_deflection(self) -> float:

@@ -32,6 +32,7 @@ from typing import Mapping
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..limits import check_vehicle_value
 from .device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 from .quarter_car import WANG2021_QUARTER_CAR
 
@@ -102,14 +103,17 @@ class VehicleModel:
         return float(np.max(self.tire_x) - np.min(self.tire_x))
 
 
+#: the kind of limit (msrubber.limits.VEHICLE_LIMITS) of each vehicle and device value
+_KIND = {"body_mass": "mass", "wheel_mass": "mass", "pitch_inertia": "inertia", "roll_inertia": "inertia",
+         "front_distance": "length", "rear_distance": "length", "front_track": "length", "rear_track": "length",
+         "tire_stiffness": "stiffness", "layers": "layers", "stacks": "layers", "layer_thickness": "thickness",
+         "layer_area": "area", "parallel_stiffness": "stiffness", "damping": "damping"}
+
+
 def _positive(name, v, allow_zero=False):
-    try:
-        v = float(v)
-    except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"vehicle parameter {name} = {v!r} is not a number") from None
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise ParameterError(f"vehicle parameter {name} = {v!r} must be {'>= 0' if allow_zero else '> 0'}")
-    return v
+    """A vehicle value within its physical limits (the kind from the last part of its name)."""
+    return check_vehicle_value(name if "." in name else f"vehicle parameter {name}", v, _KIND[name.rsplit(".", 1)[-1]], allow_zero=allow_zero,
+                               error=ParameterError)
 
 
 def _device(spec, where: str) -> MSRubberDevice:
@@ -122,14 +126,8 @@ def _device(spec, where: str) -> MSRubberDevice:
     unknown = [k for k in spec if k not in _DEVICE_KEYS]
     if unknown:
         raise ParameterError(f"{where}.device: unknown key {unknown[0]!r}; expected {', '.join(_DEVICE_KEYS)}")
-    kw = {}
-    for k, v in spec.items():
-        if k in ("layers", "stacks"):
-            if isinstance(v, bool) or not isinstance(v, int):
-                raise ParameterError(f"{where}.device.{k} = {v!r} must be a positive integer")
-            kw[k] = v
-        else:
-            kw[k] = _positive(f"{where}.device.{k}", v, allow_zero=k in ("parallel_stiffness", "damping"))
+    kw = {k: _positive(f"{where}.device.{k}", v, allow_zero=k in ("parallel_stiffness", "damping"))
+          for k, v in spec.items()}
     try:
         return MSRubberDevice(**kw)
     except ParameterError as exc:
