@@ -5,7 +5,8 @@ Prints, on this machine (medians of repeated timings; the machine is noisy, so r
 1. per strategy, the compiled simulation kernel's time per 5 s run, the cost of the run's metrics
    (computed in the same compiled call) and the Python overhead around it, as fractions of the kernel;
 2. the whole per-realisation overhead (road, dispatch, bookkeeping: everything outside the compiled
-   calls) as a fraction of the compiled time;
+   calls) as a fraction of the compiled time, and the marginal core time of one road (all nine
+   strategies, two workers) against the kernels' own time;
 3. 1000 roads x 5 strategies and 10,000 roads x 9 strategies with 1 and 2 local workers (results
    written as they complete, as the CLI does), and the scaling;
 4. a Dask LocalCluster of 1 and 2 workers on the same job (throughput ratio);
@@ -13,7 +14,8 @@ Prints, on this machine (medians of repeated timings; the machine is noisy, so r
    it comes from;
 6. the plain-Python baseline (numba disabled) of one realisation, for the compiled/plain ratio.
 
-Run: ``python benchmarks/bench_montecarlo.py [--quick]`` (``--quick``: 200 x 5 and 1000 x 9 instead).
+Run: ``python benchmarks/bench_montecarlo.py [--quick | --marginal]`` (``--quick``: 200 x 5 and 1000 x 9
+instead; ``--marginal``: only the marginal cost, against the earlier 4 kHz Wk filter as well).
 """
 
 from __future__ import annotations
@@ -101,6 +103,38 @@ def overhead_table():
           f"around the compiled code {100 * (real - compiled_total) / compiled_total:.1f} %")
 
 
+def kernel_seconds_per_road():
+    """The compiled kernels' own time for one 5 s road under all nine strategies (no metrics) [s]."""
+    from msrubber.control.strategies import ALL_STRATEGIES
+    from msrubber.experiments.montecarlo import MonteCarloConfig, _prepared, _simulate_realisation
+    from msrubber.roads import random_road
+    from msrubber.simulation_kernel import run_quarter_car
+
+    cfg = MonteCarloConfig(realizations=2, strategies=ALL_STRATEGIES).to_dict()
+    _simulate_realisation(cfg, (0,))
+    sims = _prepared(json.dumps(cfg, sort_keys=True))
+    road = random_road(seed=1)
+    zg = np.ascontiguousarray(road.elevation_m)
+    args = [s._kernel_arguments(road.dt) for _, s in sims]
+    return sum(_median_calls([lambda a=a: run_quarter_car(zg, *a) for a in args], rounds=21))
+
+
+def marginal_cost(sizes=(200, 1200), workers=2):
+    """Monte Carlo's marginal cost of one road under all nine strategies on ``workers`` processes (the
+    difference of two job sizes, so that start-up and compilation cancel), as core time, against the
+    kernels' own time for the same road: the ratio that says what everything around the kernels costs
+    (the metrics and the Wk filter included)."""
+    from msrubber.control.strategies import ALL_STRATEGIES
+
+    kern = kernel_seconds_per_road()
+    t = [job(n, ALL_STRATEGIES, workers) for n in sizes]
+    per_road = workers * (t[1] - t[0]) / (sizes[1] - sizes[0])
+    print(f"  {workers} workers, {sizes[0]} and {sizes[1]} roads x 9 strategies: {t[0]:.1f} s and {t[1]:.1f} s; "
+          f"marginal {per_road * 1e3:.2f} ms of core time per road against the kernels' own {kern * 1e3:.2f} ms: "
+          f"ratio {per_road / kern:.2f} (goal <= 1.25, aim 1.10)")
+    return per_road / kern
+
+
 def job(n, strategies, workers, scheduler=None):
     from msrubber.experiments import MonteCarloConfig, run_montecarlo
 
@@ -164,6 +198,8 @@ def main(quick=False):
     run_montecarlo(MonteCarloConfig(realizations=2, duration=0.1), workers=1, progress=False)  # compile
     print("== overhead")
     overhead_table()
+    print("== marginal cost of a road")
+    marginal_cost()
     print("== local process pool")
     times = local_jobs((200, 1000) if quick else (1000, 10_000))
     print("== Dask")
@@ -176,5 +212,30 @@ def main(quick=False):
           f"job of {n9} roads took {times[2]:.0f} s on 2 workers")
 
 
+def marginal_against_the_oversampled_filter():
+    """The marginal-cost ratio with the default Wk filter and with the earlier 4 kHz one (the
+    ``design`` default of the simulation's filter swapped for the run), in one process."""
+    import msrubber.vehicle.comfort as cf
+
+    ratio = marginal_cost()
+    real = cf._wk_design
+    cf._wk_design.cache_clear()
+    import msrubber.simulation as sim_mod
+
+    def oversampled(dt, weighting="Wk", design="prewarped"):
+        return real(dt, weighting, "oversampled")
+
+    sim_mod._wk_design = oversampled
+    try:
+        print("  with the earlier 4 kHz filter:")
+        old = marginal_cost()
+    finally:
+        sim_mod._wk_design = real
+    print(f"  the pre-warped filter's ratio {ratio:.2f} against the 4 kHz filter's {old:.2f}")
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    if "--marginal" in sys.argv:
+        marginal_against_the_oversampled_filter()
+    else:
+        main(quick="--quick" in sys.argv)

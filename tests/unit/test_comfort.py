@@ -26,13 +26,50 @@ def test_wk_matches_the_standard_table():
     assert np.max(np.abs(wk_magnitude(f) / table - 1)) < 0.005  # the table's three digits: <= 0.3 % seen
 
 
+@pytest.mark.parametrize("dt", [1e-3, 2e-3, 1.0 / 1200, 1e-4])
+@pytest.mark.parametrize("design", ["prewarped", "oversampled"])
+def test_digital_weighting_matches_the_standard_table(dt, design):
+    """The digital Wk's magnitude (the compiled filter's own second-order sections, at its internal rate)
+    against ISO 2631-1 Table 3 over the usable band (0.5-80 Hz, up to 0.08 of the internal rate): within
+    1 % up to 63 Hz (the pre-warped filter's 0.75 % at 1 kHz plus the table's rounding to three digits)
+    and 2 % at 80 Hz (its 1.4 %: the bilinear map's warping of the 1/f slope above 12.5 Hz)."""
+    from scipy import signal
+
+    from msrubber.vehicle.comfort import _wk_design
+
+    fir, m, sos = _wk_design(dt, "Wk", design)
+    f = np.array([x for x in ISO_WK if 0.5 <= x <= min(80.0, 0.08 * m / dt)])
+    table = np.array([ISO_WK[x] for x in f]) / 1000
+    h = np.abs(signal.sosfreqz(sos, worN=f, fs=m / dt)[1])
+    assert np.max(np.abs(h / table - 1)[f <= 63.0]) < 0.01
+    assert np.max(np.abs(h / table - 1)) < 0.02
+
+
+def test_prewarped_and_oversampled_weightings_agree_on_a_simulation():
+    """The default (pre-warped at the simulation's rate) and the earlier 4 kHz filter give the same a_w
+    and VDV to 3e-4 on the paper's random road (measured: 5e-5 to 1.3e-4)."""
+    from msrubber.control.strategies import make_strategy
+    from msrubber.roads import random_road
+    from msrubber.simulation import Simulation
+
+    res = Simulation(make_strategy("skyhook"), random_road(seed=1)).run()
+    dt = 1e-3
+    a = weighted_acceleration(res.body_acceleration, dt)
+    b = weighted_acceleration(res.body_acceleration, dt, design="oversampled")
+    assert np.sqrt(np.mean(a**2)) == pytest.approx(np.sqrt(np.mean(b**2)), rel=3e-4)
+    assert np.sum(a**4) ** 0.25 == pytest.approx(np.sum(b**4) ** 0.25, rel=3e-4)
+
+
 @pytest.mark.parametrize("f", [0.5, 1.0, 5.0, 12.5, 31.5, 63.0, 80.0])
 def test_digital_weighting_is_accurate_in_the_usable_band(f):
+    """A sine through the filter at 1 kHz: its steady a_w against the analogue Wk, within 1 % (1.5 % at
+    80 Hz, where the pre-warped filter is 1.4 % low; the 4 kHz design is within 0.2 % there)."""
     dt = 1e-3
     t = np.arange(0, 30, dt)
-    aw = weighted_acceleration(np.sin(2 * np.pi * f * t), dt)
-    steady = aw[t > 10]
-    assert np.sqrt(np.mean(steady**2)) / np.sqrt(0.5) == pytest.approx(float(wk_magnitude([f])[0]), rel=0.01)
+    for design, rel in (("prewarped", 0.015 if f >= 80 else 0.01), ("oversampled", 0.01)):
+        aw = weighted_acceleration(np.sin(2 * np.pi * f * t), dt, design=design)
+        steady = aw[t > 10]
+        assert np.sqrt(np.mean(steady**2)) / np.sqrt(0.5) == pytest.approx(float(wk_magnitude([f])[0]), rel=rel)
 
 
 def test_vdv_and_weighted_rms_of_a_sine():
@@ -85,16 +122,18 @@ def test_new_controllers_signs():
 
 
 @pytest.mark.parametrize("dt", [1e-3, 5e-4, 2e-3, 1 / 3000, 2.5e-4, 1e-4])
-def test_cached_compiled_weighting_equals_a_freshly_designed_one(dt):
+@pytest.mark.parametrize("design", ["prewarped", "oversampled"])
+def test_cached_compiled_weighting_equals_a_freshly_designed_one(dt, design):
     """The Wk filters are designed once per rate and run in one compiled pass; SciPy's resample_poly and
     sosfilt with a freshly designed filter are the reference (the same to 1e-12, in practice bit for bit)."""
     rng = np.random.default_rng(int(1 / dt))
     a = rng.normal(size=4001) + np.sin(2 * np.pi * 3.0 * dt * np.arange(4001))
-    ref = weighted_acceleration(a, dt, method="scipy")
-    fast = weighted_acceleration(a, dt)
+    ref = weighted_acceleration(a, dt, method="scipy", design=design)
+    fast = weighted_acceleration(a, dt, design=design)
     assert np.max(np.abs(fast - ref)) <= 1e-12 * np.max(np.abs(ref))
-    assert weighted_rms(a, dt) == pytest.approx(float(np.sqrt(np.mean(ref**2))), rel=1e-12)
-    assert vdv(a, dt) == pytest.approx(float(np.sum(ref**4 * dt) ** 0.25), rel=1e-12)
+    if design == "prewarped":
+        assert weighted_rms(a, dt) == pytest.approx(float(np.sqrt(np.mean(ref**2))), rel=1e-12)
+        assert vdv(a, dt) == pytest.approx(float(np.sum(ref**4 * dt) ** 0.25), rel=1e-12)
 
 
 def test_run_metrics_equal_the_definitions():

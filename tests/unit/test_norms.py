@@ -128,11 +128,11 @@ def test_refinement_survives_a_norm_that_always_fails(monkeypatch):
     real = H.closed_loop_hinf_norm
     calls = {"n": 0}
 
-    def flaky(plant, K, method="auto"):
+    def flaky(plant, K, method="auto", **kwargs):
         calls["n"] += 1
         if method == "auto" and calls["n"] % 3 == 0:
             raise SolverError("simulated failure of every norm algorithm")
-        return real(plant, K, method=method)
+        return real(plant, K, method=method, **kwargs)
 
     monkeypatch.setattr(H, "closed_loop_hinf_norm", flaky)
     d = synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), seed=1)

@@ -7,10 +7,16 @@ step ``(1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2) (w5/w6)^2`` (f5 =
 f6 = 3.35 Hz, Q6 = 0.91). It reproduces the standard's table of weighting factors (at the nominal
 one-third-octave frequencies) to 0.3 % (tested).
 
-The digital filter is the bilinear transform of that analogue filter, run at an internal rate of at
-least 4 kHz (the signal is up-sampled by an integer factor and the result taken back at the input
-rate); its magnitude stays within 1 % of the analogue one up to 0.08 of the input sampling rate
-(80 Hz at 1 kHz).
+The digital filter (``design="prewarped"``, the default) is the bilinear transform of that analogue
+filter section by section, each section pre-warped at its own frequency (f1, f2, f4 and the geometric
+mean of f5 and f6), run at the signal's rate when that is at least 1 kHz (else the signal is up-sampled
+by the smallest integer factor that reaches it, with SciPy's ``resample_poly`` filter, and the result
+taken back at the input rate). At 1 kHz its magnitude is within 0.25 % of the analogue one up to
+31.5 Hz, 0.75 % up to 63 Hz and 1.4 % at 80 Hz (3.3 % at 100 Hz), and it costs an eighth of the earlier
+filter: ``design="oversampled"``, the bilinear transform of the whole analogue filter at an internal
+rate of at least 4 kHz (within 0.1 % up to 63 Hz and 0.4 % at 100 Hz). On the paper's random road the
+two give a_w and VDV within 1.3e-4 of each other (body accelerations carry little above 30 Hz);
+docs/interpretations.md A2.
 """
 
 from __future__ import annotations
@@ -43,19 +49,8 @@ GRAVITY = 9.80665
 def weighting_analog(params=None):
     """Numerator and denominator (in s) of an ISO 2631-1 weighting (Annex A): band limiting, the
     acceleration-velocity transition and, where the weighting has one (Wk), the upward step."""
-    p = WK_PARAMETERS if params is None else params
-    w1, w2, w3, w4 = (2 * math.pi * p[k] for k in ("f1", "f2", "f3", "f4"))
-    sections = [
-        ([1.0, 0.0, 0.0], [1.0, math.sqrt(2) * w1, w1**2]),  # high pass (band limiting)
-        ([w2**2], [1.0, math.sqrt(2) * w2, w2**2]),  # low pass (band limiting)
-        ([1 / w3, 1.0], [1 / w4**2, 1 / (p["Q4"] * w4), 1.0]),  # a-v transition
-    ]
-    if "f5" in p:
-        w5, w6 = 2 * math.pi * p["f5"], 2 * math.pi * p["f6"]
-        sections.append(([(w5 / w6) ** 2 / w5**2, (w5 / w6) ** 2 / (p["Q5"] * w5), (w5 / w6) ** 2],
-                         [1 / w6**2, 1 / (p["Q6"] * w6), 1.0]))  # upward step
     num, den = np.array([1.0]), np.array([1.0])
-    for n, d in sections:
+    for n, d, _ in _sections(WK_PARAMETERS if params is None else params):
         num, den = np.polymul(num, n), np.polymul(den, d)
     return num, den
 
@@ -72,22 +67,57 @@ def wk_magnitude(frequency_Hz):
     return np.abs(h)
 
 
-def _oversampling(fs: float) -> int:
-    return max(1, int(math.ceil(4000.0 / fs)))
+#: internal rate of each design [Hz]: the signal is up-sampled by an integer factor to at least this
+DESIGN_RATES = {"prewarped": 1000.0, "oversampled": 4000.0}
+
+
+def _oversampling(fs: float, design: str = "prewarped") -> int:
+    return max(1, int(math.ceil(DESIGN_RATES[design] / fs)))
+
+
+def _sections(p):
+    """The analogue sections of a weighting, each ``(num, den, w0)`` with its own frequency [rad/s]."""
+    w1, w2, w3, w4 = (2 * math.pi * p[k] for k in ("f1", "f2", "f3", "f4"))
+    out = [([1.0, 0.0, 0.0], [1.0, math.sqrt(2) * w1, w1**2], w1),  # high pass (band limiting)
+           ([w2**2], [1.0, math.sqrt(2) * w2, w2**2], w2),  # low pass (band limiting)
+           ([1 / w3, 1.0], [1 / w4**2, 1 / (p["Q4"] * w4), 1.0], w4)]  # a-v transition
+    if "f5" in p:
+        w5, w6 = 2 * math.pi * p["f5"], 2 * math.pi * p["f6"]
+        out.append(([(w5 / w6) ** 2 / w5**2, (w5 / w6) ** 2 / (p["Q5"] * w5), (w5 / w6) ** 2],
+                    [1 / w6**2, 1 / (p["Q6"] * w6), 1.0], math.sqrt(w5 * w6)))  # upward step
+    return out
+
+
+def _bilinear_section(num, den, w_warp: float, fs: float) -> np.ndarray:
+    """One analogue section as second-order sections at ``fs`` [Hz], exact at ``w_warp`` [rad/s]."""
+    z, p, k = signal.tf2zpk(num, den)
+    return signal.zpk2sos(*signal.bilinear_zpk(z, p, k, w_warp / (2.0 * math.tan(w_warp / (2.0 * fs)))))
+
+
+def _prewarped_sos(params, fs: float) -> np.ndarray:
+    """The section-wise pre-warped bilinear filter at ``fs`` [Hz]: each section exact at its own
+    frequency (see the module docstring)."""
+    return np.vstack([_bilinear_section(n, d, w0, fs) for n, d, w0 in _sections(params)])
+
+
+def _weighting_sos(weighting: str, fs: float, design: str) -> np.ndarray:
+    if design == "prewarped":
+        return _prewarped_sos(WEIGHTINGS[weighting], fs)
+    z, p, k = signal.tf2zpk(*weighting_analog(WEIGHTINGS[weighting]))
+    return signal.zpk2sos(*signal.bilinear_zpk(z, p, k, fs))
 
 
 @functools.lru_cache(maxsize=32)
-def _wk_design(dt: float, weighting: str = "Wk"):
+def _wk_design(dt: float, weighting: str = "Wk", design: str = "prewarped"):
     """``(fir, m, sos)`` for a signal at step ``dt`` [s]: SciPy's ``resample_poly`` interpolation filter,
-    the up-sampling factor, and the bilinear Wk filter at ``m / dt`` (the arguments of
-    :func:`_upsample_sosfilt`). Designed
-    once per sampling rate (the design costs several times the filtering of a 5 s record)."""
-    m = _oversampling(1.0 / dt)
+    the up-sampling factor, and the weighting filter at ``m / dt`` (the arguments of
+    :func:`_upsample_sosfilt`). Designed once per sampling rate (the design costs several times the
+    filtering of a 5 s record)."""
+    m = _oversampling(1.0 / dt, design)
     # the filter that scipy.signal.resample_poly(x, m, 1) designs (window ('kaiser', 5.0), 10 m taps
     # each side), scaled by m
     fir = signal.firwin(20 * m + 1, 1.0 / m, window=("kaiser", 5.0)) * m if m > 1 else np.ones(1)
-    z, p, k = signal.tf2zpk(*weighting_analog(WEIGHTINGS[weighting]))
-    sos = signal.zpk2sos(*signal.bilinear_zpk(z, p, k, m / dt))
+    sos = np.ascontiguousarray(_weighting_sos(weighting, m / dt, design))
     for a in (fir, sos):
         a.flags.writeable = False
     return fir, m, sos
@@ -148,13 +178,14 @@ def _upsample_sosfilt(x, fir, m, sos):
     return out
 
 
-def weighted_acceleration(acc, dt: float, method: str = "compiled", weighting: str = "Wk") -> np.ndarray:
+def weighted_acceleration(acc, dt: float, method: str = "compiled", weighting: str = "Wk",
+                          design: str = "prewarped") -> np.ndarray:
     """Weighted acceleration a_w(t) of samples ``acc`` at step ``dt`` [s]: ``weighting="Wk"`` for vertical
     acceleration [m/s^2], ``"We"`` for rotational acceleration [rad/s^2].
 
     ``method="compiled"`` (default) runs the cached filters in one compiled pass; ``"scipy"`` designs
     them afresh and calls ``scipy.signal.resample_poly`` and ``sosfilt`` (the reference; the two agree
-    to 1e-12).
+    to 1e-12). ``design``: ``"prewarped"`` (default) or ``"oversampled"`` (the module docstring).
     """
     a = np.asarray(acc, dtype=float)
     if not (dt > 0 and math.isfinite(dt)):
@@ -163,15 +194,16 @@ def weighted_acceleration(acc, dt: float, method: str = "compiled", weighting: s
         raise InputError("the acceleration needs at least two finite samples")
     if weighting not in WEIGHTINGS:
         raise InputError(f"weighting = {weighting!r}; choose {', '.join(WEIGHTINGS)}")
+    if design not in DESIGN_RATES:
+        raise InputError(f"design = {design!r}; choose {', '.join(DESIGN_RATES)}")
     if method == "scipy":
-        m = _oversampling(1.0 / dt)
+        m = _oversampling(1.0 / dt, design)
         x = signal.resample_poly(a, m, 1) if m > 1 else a
-        z, p, k = signal.tf2zpk(*weighting_analog(WEIGHTINGS[weighting]))
-        y = signal.sosfilt(signal.zpk2sos(*signal.bilinear_zpk(z, p, k, m / dt)), x)
+        y = signal.sosfilt(_weighting_sos(weighting, m / dt, design), x)
         return y[::m][: a.size]
     if method != "compiled":
         raise InputError(f"method = {method!r}; choose 'compiled' or 'scipy'")
-    return _upsample_sosfilt(np.ascontiguousarray(a), *_wk_design(float(dt), weighting))
+    return _upsample_sosfilt(np.ascontiguousarray(a), *_wk_design(float(dt), weighting, design))
 
 
 def vdv_of_weighted(aw, dt: float) -> float:
