@@ -113,6 +113,14 @@ def test_reproduce_writes_the_report(tmp_path):
     assert "factor 10" in sky["explanation"]
     cols, crow = table("claims.csv")
     assert cols == ["claim", "section", "holds", "evidence"] and len(crow) >= 12
+    # the verdict of "the MR effect weakens as the deflection grows" follows from its own evidence: the ratios
+    # |G*(0.83 T)| / |G*(0 T)| at strains 0.01, 0.05 and 0.2, read from the evidence it prints
+    import re as _re
+
+    mr = next(r for r in crow if "MR effect weakens" in r["claim"])
+    ratios = [float(v) for v in _re.findall(r"([0-9.]+) at strain", mr["evidence"])]
+    assert len(ratios) == 3 and mr["holds"] == str(ratios[0] > ratios[1] > ratios[2])
+    assert ratios[0] > ratios[1] > ratios[2]  # the physics: friction's share of the modulus falls with strain
     fig8 = next(r for r in crow if r["claim"].startswith("Fig. 8"))
     assert fig8["holds"] == "False" and "tire deflection" in fig8["evidence"]  # the tire peak rises with the paper's K
     report = (out / "report.md").read_text()
@@ -206,3 +214,20 @@ def test_device_strategy_by_name():
                          (["--device-strategy", "rear=active"], "acts on the whole vehicle")):
         r = run("simulate", "--vehicle", "half", "--duration", "0.2", *args)
         assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_half_car_on_the_bump_at_a_given_speed_equals_the_api():
+    """``--speed-kmh 36`` is 10 m/s for the bump and for the rear axle's delay (wheelbase / speed): the
+    command's numbers are the API's at 10 m/s, and not those at the default 25 m/s."""
+    from msrubber.roads import bump_road
+    from msrubber.vehicle_simulation import VehicleSimulation
+
+    r = run("simulate", "--vehicle", "half", "--strategy", "skyhook", "--road", "bump", "--speed-kmh", "36",
+            "--duration", "1.0", "--json")
+    assert r.returncode == 0, r.stderr
+    rms = json.loads(r.stdout)["rms"]
+    api = VehicleSimulation("half", "skyhook", bump_road(speed=10.0, duration=1.0), speed=10.0).run().to_dict()["rms"]
+    for m in ("body_acceleration", "pitch_acceleration", "suspension_deflection"):
+        assert rms[m] == pytest.approx(api[m], rel=1e-12), m
+    fast = VehicleSimulation("half", "skyhook", bump_road(speed=10.0, duration=1.0), speed=25.0).run().to_dict()["rms"]
+    assert abs(fast["pitch_acceleration"] / api["pitch_acceleration"] - 1) > 1e-3

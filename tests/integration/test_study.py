@@ -218,6 +218,52 @@ def test_changing_one_road_reruns_only_that_road(study_dir):
     assert forced["results"] == second["results"]
 
 
+def test_files_edited_in_place_are_fitted_and_run_again(study_dir):
+    """The cache follows the content of the files, not their names: the rheometer data and a road profile
+    edited in place (same path) are fitted and run again, with new numbers."""
+    t = np.arange(0.0, 0.8, 1e-3)
+    prof = study_dir / "prof.csv"
+    prof.write_text("time_s,elevation_m\n" + "".join(f"{x:.6f},{0.01 * np.sin(2 * np.pi * 3 * x):.9f}\n" for x in t))
+    text = _study_text('\n[[roads]]\nname = "prof"\nkind = "file"\nfile = "prof.csv"\n')
+    (study_dir / "mine.toml").write_text(text.replace('"hinf", "active"', '"hinf"'))
+    first = _run(study_dir)
+    prof.write_text("time_s,elevation_m\n" + "".join(f"{x:.6f},{0.02 * np.sin(2 * np.pi * 3 * x):.9f}\n" for x in t))
+    second = _run(study_dir)
+    st = _stages(study_dir)
+    assert st["road:prof"] == "ran" and st["road:bump"] == "cached" and st["material"] == "cached"
+    assert second["results"]["prof"] != first["results"]["prof"]
+    lines = (study_dir / "data.csv").read_text().splitlines()
+    first_row = next(i for i, ln in enumerate(lines) if ln and ln[0].isdigit())
+    cells = lines[first_row].split(",")
+    cells[3] = repr(float(cells[3]) * 1.05)  # one modulus 5 % higher
+    lines[first_row] = ",".join(cells)
+    (study_dir / "data.csv").write_text("\n".join(lines) + "\n")
+    third = _run(study_dir)
+    assert _stages(study_dir)["material"] == "ran"
+    assert third["parameters"] != second["parameters"]
+
+
+def test_a_changed_design_weight_designs_again(tmp_path):
+    """The H-infinity stage's cache key holds its weights: a changed alpha designs again (a new gamma)."""
+    text = BASE.replace('["passive-off"]', '["hinf"]\ngain = "design"').replace('kind = "bump"',
+                                                                                  'kind = "bump"\nduration = 0.2')
+    (tmp_path / "mine.toml").write_text(text)
+    first = _run(tmp_path)
+    (tmp_path / "mine.toml").write_text(text.replace('gain = "design"', 'gain = "design"\nhinf = { alpha = 6.0 }'))
+    second = _run(tmp_path)
+    assert _stages(tmp_path)["hinf"] == "ran"
+    assert second["hinf"]["gamma"] != first["hinf"]["gamma"]
+
+
+def test_a_random_road_takes_the_study_seed_by_default():
+    st = parse_study(BASE.replace('name = "x"', 'name = "x"\nseed = 7').replace('kind = "bump"', 'kind = "random"'),
+                     "s.toml")
+    assert st.seed == 7 and st.roads[0].seed == 7
+    own = parse_study(BASE.replace('name = "x"', 'name = "x"\nseed = 7').replace('kind = "bump"',
+                                                                                    'kind = "random"\nseed = 3'), "s.toml")
+    assert own.roads[0].seed == 3
+
+
 def test_an_interrupted_road_resumes_from_its_finished_strategies(study_dir):
     first = _run(study_dir)
     cache = study_dir / "out" / ".cache"

@@ -263,6 +263,56 @@ def test_fixed_entry_keeps_its_value():
     assert d.gamma == pytest.approx(closed_loop_hinf_norm(plant, d.K).norm, rel=1e-9)
 
 
+def test_lmi_gain_keeps_the_fixed_entries():
+    """The LMI stage's own gain (before the nonsmooth stage and the final projection) has the structure's
+    fixed entries at their values, and its reported exact norm is its gain's."""
+    plant = LTIPlant(**hinf_plant_matrices())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the gain-bound note of this structure is not the point here
+        d = synthesize_sof_hinf(plant, structure={"mask": [[1, 0]], "fixed": [[0.0, 1500.0]]}, max_iter=5,
+                                refine=False)
+    assert d.iterations >= 1
+    assert d.lmi_K[0, 1] == pytest.approx(1500.0, rel=1e-6)  # an equality constraint of the SDP, to its tolerance
+    assert d.lmi_exact_gamma == pytest.approx(closed_loop_hinf_norm(plant, d.lmi_K).norm, rel=1e-9)
+
+
+@pytest.mark.parametrize("order", ["light-heavy", "heavy-light"])
+def test_values_of_several_plants_are_the_worst_plants(order):
+    """With several plants every value the design reports is the largest closed-loop norm over the plants,
+    whatever their order: the LMI gain's exact norm, the initial gain's and the certified gamma."""
+    from dataclasses import replace
+
+    from msrubber.vehicle import WANG2021_QUARTER_CAR as car
+
+    light = LTIPlant(**hinf_plant_matrices(car=replace(car, m_s=0.7 * car.m_s)), name="light")
+    heavy = LTIPlant(**hinf_plant_matrices(car=replace(car, m_s=1.5 * car.m_s)), name="heavy")
+    plants = [light, heavy] if order == "light-heavy" else [heavy, light]
+    d = synthesize_sof_hinf(plants, max_iter=3, refine=False)
+
+    def worst(K):
+        return max(closed_loop_hinf_norm(p, K).norm for p in plants)
+
+    assert d.lmi_exact_gamma == pytest.approx(worst(d.lmi_K), rel=1e-9)
+    assert d.initial_gamma == pytest.approx(worst(d.initial_K), rel=1e-9)
+    assert d.gamma == pytest.approx(worst(d.K), rel=1e-9)
+    norms = [closed_loop_hinf_norm(p, d.lmi_K).norm for p in plants]
+    assert abs(norms[0] - norms[1]) > 1e-3 * max(norms)  # the two plants do differ at that gain
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_one_stabilising_gain_for_a_stable_and_an_unstable_plant(order):
+    """x' = x + u (unstable) and x' = -x + u (stable), y = x: K = 0 stabilises only one; the gain found
+    stabilises both (its largest closed-loop abscissa is negative), in either order."""
+    from msrubber.control import stabilizing_gain
+
+    def plant(a):
+        return LTIPlant(A=[[a]], Bw=[[1.0]], Bu=[[1.0]], Cz=[[1.0]], Dzw=[[0.0]], Dzu=[[0.0]], Cy=[[1.0]], Dyw=[[0.0]])
+
+    plants = [plant(1.0), plant(-1.0)][::1 if order == 0 else -1]
+    K = stabilizing_gain(plants)
+    assert max(float(np.max(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants) < 0
+
+
 @pytest.mark.parametrize("spec, error", [
     ([[1, 2]], "use 1 for a free entry"),
     ([[1]], "does not match"),

@@ -245,3 +245,28 @@ def test_no_answer_below_the_sweep(seed):
     ev = np.abs(np.linalg.eigvals(A))
     w = np.concatenate([[0.0], np.geomspace(1e-3 * ev.min(), 1e3 * ev.max(), 20001), np.abs(np.linalg.eigvals(A).imag)])
     assert hinf_norm(A, B, C, D).norm >= dense_sweep(A, B, C, D, w) * (1 - 1e-9)
+
+
+def test_lightly_damped_modes_are_not_crossing_candidates():
+    """Above the peak, a Hamiltonian of a system with lightly damped modes (damping ratio 0.01) has
+    eigenvalues 1 % of their modulus off the axis, each with its mirror image -conj(lambda): genuine, not
+    crossings perturbed off the axis, so no frequency is a candidate crossing; just below the peak, the
+    crossings are found beside the mode's frequency."""
+    from msrubber.control.norms import _crossings
+
+    blocks = []
+    for wn in (1.0, 3.0, 10.0, 30.0):
+        blocks.append(np.array([[0.0, 1.0], [-wn**2, -2 * 0.01 * wn]]))
+    n = 2 * len(blocks)
+    A = np.zeros((n, n))
+    for i, b in enumerate(blocks):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = b
+    B = np.zeros((n, 1))
+    B[1::2, 0] = 1.0
+    C = np.zeros((1, n))
+    C[0, 0::2] = 1.0
+    D = np.zeros((1, 1))
+    peak = hinf_norm(A, B, C, D, method="bbbs").norm
+    assert _crossings(A, B, C, D, 2.0 * peak, 1.0).size == 0
+    below = _crossings(A, B, C, D, 0.9 * peak, 1.0)
+    assert below.size >= 2 and np.min(np.abs(below - 1.0)) < 0.05

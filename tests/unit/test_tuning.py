@@ -75,6 +75,35 @@ def test_tuning_finds_the_exact_optimum_damping_of_a_linear_quarter_car():
     assert abs(np.log(best["parameters"]["c"] / c_bound)) < np.log(1.25), (best["parameters"]["c"], c_bound)
 
 
+def test_infeasible_candidates_rank_below_every_feasible_one():
+    """minimise x^2 subject to 1/x <= 0.1 (x >= 10) on [1, 100]: the search must not be drawn into the
+    infeasible region, where a score proportional to the objective (x^2 (1 + violation) = 10 x) would
+    fall towards x = 1; the constrained optimum x = 10 is found to 3 %."""
+    x_var = (Tunable("x", "-", 1.0, 100.0, 50.0, log=True),)
+
+    def run(cands):
+        return [{"obj": np.array([c["x"] ** 2]), "g": np.array([1.0 / c["x"]])} for c in cands]
+
+    best, score = minimise(run, x_var, "obj", [("g", 0.1)], evaluations=60, seed=0)
+    assert best["feasible"] and best["parameters"]["x"] >= 10.0
+    assert best["parameters"]["x"] == pytest.approx(10.0, rel=0.03)
+    ran = [h for h in score.history if not h["feasible"]]
+    assert ran and all(h["parameters"]["x"] < 10.0 for h in ran)
+
+
+def test_a_constraint_factor_scales_the_reference_strategys_value(tmp_path):
+    """METRIC<=FACTOR*STRATEGY: the bound is FACTOR times the reference strategy's Monte Carlo mean on the
+    tuning roads (evaluated independently here)."""
+    setup = EvaluationSetup(realizations=2, duration=0.5, seed=2)
+    res = tune("skyhook-continuous", "body_acceleration", ["suspension_deflection<=1.3*passive-off"], setup=setup,
+               evaluations=12, out_dir=tmp_path)
+    ref = float(np.mean(evaluate(setup, "passive-off", [{}])[0]["suspension_deflection"]))
+    c = res.constraints["suspension_deflection<=1.3*passive-off"]
+    assert c["factor"] == 1.3 and c["reference"] == "passive-off"
+    assert c["bound"] == pytest.approx(1.3 * ref, rel=1e-12)
+    assert c["satisfied"] == (c["mean"] <= 1.3 * ref)
+
+
 def test_every_strategy_declares_its_constants():
     for s, vs in TUNABLE.items():
         for v in vs:
@@ -171,6 +200,20 @@ def test_front_points_are_non_dominated_within_their_strategy(tmp_path):
     assert p["dynamic_tire_load"]["mean"] == pytest.approx(np.mean(again["dynamic_tire_load"]), rel=1e-12)
     assert (tmp_path / "front.png").stat().st_size > 0 and "hypervolume" in (tmp_path / "report.md").read_text()
     assert all(h >= 0 for h in res.hypervolume.values())
+    # the hypervolume of each front, by hand: the objectives divided by their largest value over every
+    # front, the area dominated up to the reference point (1.1, 1.1) (a staircase in two objectives)
+    objs = ("weighted_body_acceleration", "dynamic_tire_load")
+    allF = np.array([[p[o]["mean"] for o in objs] for pts in res.fronts.values() for p in pts])
+    scale = allF.max(axis=0)
+    assert [res.reference["scale"][o] for o in objs] == pytest.approx(scale.tolist(), rel=1e-12)
+    for s, pts in res.fronts.items():
+        F = sorted(tuple(np.array([p[o]["mean"] for o in objs]) / scale) for p in pts)
+        area, y_prev = 0.0, 1.1
+        for x, y in F:
+            if y < y_prev:
+                area += (1.1 - x) * (y_prev - y)
+                y_prev = y
+        assert res.hypervolume[s] == pytest.approx(area, rel=1e-9, abs=1e-12), s
 
 
 def test_a_field_constant_above_the_designed_field_limit_is_clamped():
