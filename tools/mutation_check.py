@@ -146,9 +146,9 @@ MUTATIONS = [
     Mutation("coil-energy", "simulation_kernel.py", "            energy += R * i * i", "            energy += R * i",
              (U + "test_comfort.py",)),
     # --- statistics
-    Mutation("ci-quantile", "experiments/montecarlo.py", "stats.t.ppf(0.975, n - 1)", "stats.t.ppf(0.95, n - 1)",
+    Mutation("ci-quantile", "experiments/statistics.py", "stats.t.ppf(0.975, n - 1)", "stats.t.ppf(0.95, n - 1)",
              (I + "test_experiments.py",)),
-    Mutation("std-ddof", "experiments/montecarlo.py", "float(np.std(values, ddof=1))", "float(np.std(values, ddof=0))",
+    Mutation("std-ddof", "experiments/statistics.py", "float(np.std(values, ddof=1))", "float(np.std(values, ddof=0))",
              (I + "test_experiments.py",)),
     Mutation("verdict-lower", "experiments/montecarlo.py", "lower = a if mean < 0 else b", "lower = b if mean < 0 else a",
              (U + "test_behaviour.py",)),
@@ -354,6 +354,9 @@ MUTATIONS = [
              '        pass', (I + "test_cli_simulate.py",)),
     Mutation("vehicle-coil-power", "vehicle/actuator.py", "return self.resistance * i**2", "return self.resistance * i",
              (VB + "::test_coil_energy_of_every_device_is_r_i_squared",)),
+    Mutation("import-cycle", "experiments/tuning.py", "from .statistics import mean_std_ci95\n",
+             "from .statistics import mean_std_ci95\nfrom .montecarlo import summarize as _summarize  # noqa: F401\n",
+             (U + "test_architecture.py",)),
     Mutation("numba-cache-key", "_numba.py", "            h.update(data)\n", "            pass\n",
              (F + "test_hardening.py::test_cache_key_follows_every_kernel_source",)),
 ]

@@ -61,3 +61,25 @@ def test_ci_runs_the_readme_test_command_in_a_fresh_venv():
     assert "-m venv" in ci and "/bin/activate" in ci
     assert install.replace("pip install", "pip install --quiet") in ci
     assert re.search(rf"^{re.escape(test)}$", ci, re.M)
+
+
+def test_the_vehicle_limits_table_of_the_data_format_is_the_code():
+    import re
+
+    from msrubber.limits import VEHICLE_LIMITS
+
+    doc = Path(__file__).parents[2] / "docs" / "data-format.md"
+    if not doc.exists():
+        pytest.skip("not running from a checkout")
+    text = doc.read_text(encoding="utf-8").split("`msrubber.limits.VEHICLE_LIMITS`", 1)[1].split("\n\n", 2)[1]
+    rows = [[c.strip() for c in r.strip("|").split("|")] for r in text.splitlines()[2:]]
+    kind_of = {"body_mass": "mass", "pitch_inertia": "inertia", "front_distance": "length", "tire_stiffness": "stiffness",
+               "damping": "damping", "layer_thickness": "thickness", "layer_area": "area", "layers": "layers"}
+    seen = set()
+    for values, unit, low, high in rows:
+        first = re.findall(r"`(\w+)`", values)[0]
+        kind = kind_of[first]
+        u, lo, hi = VEHICLE_LIMITS[kind]
+        assert (unit, float(low), float(high)) == (u.replace("^2", "²"), float(lo), float(hi)), values
+        seen.add(kind)
+    assert seen == set(VEHICLE_LIMITS)

@@ -16,7 +16,6 @@ import time
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-from scipy import stats
 
 from .._io import atomic_write_text, ensure_dir
 from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
@@ -32,6 +31,7 @@ from ..simulation import METRICS
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
 from .execution import run_tasks, task_seed
+from .statistics import mean_std_ci95
 
 __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
            "run_sweep", "SweepResult"]
@@ -293,24 +293,16 @@ def _warmup():
 
 
 # ----------------------------------------------------------------------------------- statistics
-def _ci(values: np.ndarray):
-    n = values.size
-    mean = float(np.mean(values))
-    std = float(np.std(values, ddof=1)) if n > 1 else float("nan")
-    half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else float("nan")
-    return mean, std, [mean - half, mean + half]
-
-
 def summarize(per_realisation: list[dict], strategies) -> tuple[dict, dict]:
     """Per strategy and metric: mean, std, ci95; per pair: the paired difference with its interval."""
     metrics = sorted(per_realisation[0]["metrics"][strategies[0]])
     arr = {s: {m: np.array([r["metrics"][s][m] for r in per_realisation]) for m in metrics} for s in strategies}
-    summary = {s: {m: dict(zip(("mean", "std", "ci95"), _ci(arr[s][m]))) for m in metrics} for s in strategies}
+    summary = {s: {m: dict(zip(("mean", "std", "ci95"), mean_std_ci95(arr[s][m]))) for m in metrics} for s in strategies}
     paired = {}
     for a, b in itertools.combinations(strategies, 2):
         paired[f"{a} - {b}"] = {}
         for m in metrics:
-            mean, std, ci = _ci(arr[a][m] - arr[b][m])
+            mean, std, ci = mean_std_ci95(arr[a][m] - arr[b][m])
             significant = bool(ci[0] > 0 or ci[1] < 0)
             lower = a if mean < 0 else b
             paired[f"{a} - {b}"][m] = {"mean": mean, "std": std, "ci95": ci, "significant": significant,

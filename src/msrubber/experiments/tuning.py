@@ -33,6 +33,7 @@ from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from .execution import run_tasks, task_seed
+from .statistics import mean_std_ci95
 
 __all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "EvaluationSetup", "evaluate",
            "parse_constraint", "tune", "TuneResult", "explore", "ExploreResult", "non_dominated", "minimise",
@@ -417,11 +418,10 @@ def _failed(r: dict, what: str) -> None:
 
 
 def _stat(values: np.ndarray) -> dict:
-    from .montecarlo import _ci
 
     if values.size < 2:
         return {"mean": float(np.mean(values)), "ci95": None}
-    mean, _, ci = _ci(values)
+    mean, _, ci = mean_std_ci95(values)
     return {"mean": mean, "ci95": ci}
 
 

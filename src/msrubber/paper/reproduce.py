@@ -36,7 +36,7 @@ from ..study.build import (ControlSetup, build_road, lqr_gain_for, paper_bump, p
                            run_strategies)
 from ..vehicle import hinf_plant_matrices
 from . import reference as ref
-from .checks import TOL, claim_rows, deviation_rows, hypothesis_runs, parameter_rows, staging_evidence
+from .checks import TOL, claim_rows, conclusions, deviation_rows, hypothesis_runs, parameter_rows, staging_evidence
 
 __all__ = ["Reproduction", "reproduce", "simulate_paper_cases", "write", "conclusions"]
 
@@ -286,39 +286,6 @@ def vehicle_cases(K, seed: int = 0, force_mode: str = "linear+u", inverse_method
             left, right, speed = build_road(spec, model)
             out[name][rname] = run_strategies(ALL_STRATEGIES, left, material=material, vehicle=model, setup=setup,
                                               speed=speed, right=right)
-    return out
-
-
-# ----------------------------------------------------------------------------------- conclusions
-def _order_ok(vals, order):
-    return all(vals[a] < vals[b] for a, b in zip(order, order[1:]))
-
-
-def conclusions(tables: dict) -> list[tuple[str, bool, str]]:
-    """Section 4's qualitative claims, checked on ``tables[road][strategy][metric]``."""
-    b, r = tables["bump"], tables["random"]
-    acc_b = {s: b[s]["body_acceleration"] for s in b}
-    out = []
-    order = ("active", "hinf", "skyhook", "passive-off", "passive-on")
-    out.append(("Bump: body acceleration active < hinf < skyhook < passive-off < passive-on", _order_ok(acc_b, order),
-                " < ".join(f"{s} {acc_b[s]:.3g}" for s in sorted(acc_b, key=acc_b.get))))
-    sd = {s: b[s]["suspension_deflection"] for s in b}
-    ok = all(sd[s] < min(sd["passive-on"], sd["passive-off"]) for s in ("hinf", "skyhook", "active"))
-    out.append(("Bump: hinf, skyhook and active reduce suspension deflection below both passive cases", ok,
-                ", ".join(f"{s} {sd[s]:.3g}" for s in sd)))
-    acc_r = {s: r[s]["body_acceleration"] for s in r}
-    out.append(("Random: hinf has lower body acceleration than both passive cases",
-                acc_r["hinf"] < min(acc_r["passive-on"], acc_r["passive-off"]),
-                ", ".join(f"{s} {acc_r[s]:.3g}" for s in acc_r)))
-    sdr = {s: r[s]["suspension_deflection"] for s in r}
-    tdr = {s: r[s]["tire_deflection"] for s in r}
-    ok = (max(acc_r, key=acc_r.get) == "passive-on" and min(sdr, key=sdr.get) == "passive-on"
-          and min(tdr, key=tdr.get) == "passive-on")
-    out.append(("Random: passive-on has the largest body acceleration but the smallest suspension and tire deflections",
-                ok, f"largest acc: {max(acc_r, key=acc_r.get)}; smallest susp.: {min(sdr, key=sdr.get)}; smallest tire: "
-                f"{min(tdr, key=tdr.get)}"))
-    out.append(("Random: hinf beats skyhook on body acceleration (text; Table 2 says the opposite)",
-                acc_r["hinf"] < acc_r["skyhook"], f"hinf {acc_r['hinf']:.3g}, skyhook {acc_r['skyhook']:.3g}"))
     return out
 
 
