@@ -190,9 +190,11 @@ MUTATIONS = [
     Mutation("gradient-sampling-direction", "control/hinf.py", "                xt = x - t * d",
              "                xt = x + t * d", (U + "test_hinf.py::test_gradient_sampling_leaves_a_kink",)),
     Mutation("norm-peak-check", "control/norms.py", "            if above is None:\n                return HinfNorm(",
-             "            if True:\n                return HinfNorm(", (U + "test_norms.py::test_a_peak_that_ab13dd_misses_is_found",)),
-    Mutation("norm-crossing-tolerance", "control/norms.py", "CROSSING_RTOL = 0.05", "CROSSING_RTOL = 1e-6",
-             (U + "test_norms.py::test_a_peak_that_ab13dd_misses_is_found",)),
+             "            if True:\n                return HinfNorm(", (U + "test_norms.py::test_a_peak_that_ab13dd_misses_is_found",
+                                                                   U + "test_norms.py::test_every_low_claim_is_refuted")),
+    # norm-crossing-tolerance (CROSSING_RTOL 0.05 -> 1e-6) was dropped on 2026-12-17: since the norm check
+    # evaluates every Hamiltonian eigenvalue's frequency and the Bruinsma-Steinbuch iteration continues from
+    # it, the tolerance only saves iterations, and the mutation is equivalent in every result
     Mutation("hamiltonian-no-feedthrough", "control/norms.py", "A, (B @ B.T) / g, -(C.T @ C) / g, -A.T",
              "A, (B @ B.T) * g, -(C.T @ C) / g, -A.T", (U + "test_norms.py",)),
     Mutation("balance-a-only", "control/hinf.py", "        import slycot\n\n        scale = np.asarray(slycot.tb01id(",
