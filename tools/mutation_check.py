@@ -242,6 +242,10 @@ MUTATIONS = [
              (VB + "::test_desired_force_is_the_law_plus_each_devices_own_linear_stiffness",)),
     Mutation("vehicle-active-force-old-road", "vehicle_kernel.py", "acc += GCz[i, j] * zg[k, j]",
              "acc += GCz[i, j] * zg[k - 1, j]", (VB + "::test_reported_histories_satisfy_the_equations_of_motion",)),
+    Mutation("vehicle-fd-tangent-ignored", "vehicle_kernel.py", "        if fd_tangent:\n            h = 1e-9",
+             "        if False:\n            h = 1e-9", (VB + "::test_finite_difference_tangent_reaches_every_vehicle",)),
+    Mutation("vehicle-eq39-start-ignored", "vehicle_kernel.py", "        if paper_start:\n            for d in range(n):",
+             "        if False:\n            for d in range(n):", (VB + "::test_eq39_start_reaches_the_general_kernel",)),
     # --- #32: the vehicle front end
     Mutation("vehicle-seat-pitch-lever", "vehicle_simulation.py", "out = out + x * self.pitch_acceleration",
              "out = out - x * self.pitch_acceleration", (VB + "::test_seat_ahead_of_the_centre_of_mass_meets_the_bump_first",)),

@@ -83,25 +83,32 @@ VEHICLE_CODES = {"constant-field": VehicleLaw.CONSTANT_FIELD, "skyhook-on-off": 
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _device_forces(cur, trial, delta, fp, sd, Af, decay, gain, F, dF):
+def _device_forces(cur, trial, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent, probe):
     """Force [N] and tangent [N/m] of every device at deflections ``delta``; trial states into ``trial``.
-    ``fp[i, :3]`` holds Eqs. (8)-(10) at device i's field of the step (computed when the field changes)."""
+    ``fp[i, :3]`` holds Eqs. (8)-(10) at device i's field of the step (computed when the field changes).
+    ``fd_tangent``: the tangent by a forward difference of the material step (step ``1e-9 + 1e-7 |delta|``
+    [m], as the quarter-car kernel; the paper's choice), the probe's state into ``probe``."""
     for i in range(delta.shape[0]):
         stress, tan = step_params_into(cur[i], delta[i] * sd[i], fp[i, 0], fp[i, 1], fp[i, 2], decay, gain, trial[i])
         F[i] = Af[i] * stress
         dF[i] = Af[i] * tan * sd[i]
+        if fd_tangent:
+            h = 1e-9 + 1e-7 * abs(delta[i])
+            s_h, _ = step_params_into(cur[i], (delta[i] + h) * sd[i], fp[i, 0], fp[i, 1], fp[i, 2], decay, gain, probe[i])
+            dF[i] = Af[i] * (s_h - stress) / h
 
 
 #: rows of the loop's scratch array (:func:`_steps`)
 _VECTORS = ("rhs", "w", "q_pred", "d0", "delta", "delta_new", "F", "dF", "F_new", "dF_new", "g", "r", "step", "y",
-            "u_mass", "u_damping")
-(_RHS, _W, _QPRED, _D0, _DELTA, _DNEW, _F, _DF, _FN, _DFN, _G, _R, _STEP, _Y, _UM, _UC) = range(len(_VECTORS))
+            "u_mass", "u_damping", "a_start", "start_rhs")
+(_RHS, _W, _QPRED, _D0, _DELTA, _DNEW, _F, _DF, _FN, _DFN, _G, _R, _STEP, _Y, _UM, _UC, _ASTART,
+ _SRHS) = range(len(_VECTORS))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin, mode,
                 Cq, Cv, Cz, G, p, Gm, eta, exact, state0, inv_method, inv_tol, inv_grid, newton_tol, newton_max,
-                tau_B, slew, q0):
+                tau_B, slew, fd_tangent, paper_start, K, Minv, q0):
     """Simulate over the road samples ``zg[k, tire]`` at ``t = k dt``, from rest at ``q0`` (the static
     position on the first road samples).
 
@@ -109,7 +116,11 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     ``(c4 M + c2 C + K)^-1`` (for code 3: of the closed-loop matrix, see the module docstring),
     ``AiLT = Ainv L^T``; ``S = L Ainv L^T`` and ``Sinv`` its inverse (semi-active codes). Returns
     ``(q, v, a, B, F, F_des, iterations, status, fail_step, fail_residual)``: status 0 on success, 1 if
-    Newton did not converge at ``fail_step``.
+    Newton did not converge at ``fail_step``. ``fd_tangent``: the devices' tangents by finite differences
+    (:func:`_device_forces`). ``paper_start``: each step starts from Eq. (39)'s acceleration, the
+    equilibrium ``M a = T^T k_t z_g(t_k) - C v - K q - L^T F`` of the previous state under the new road
+    load (``K`` the matrix of ``A``, ``Minv`` the inverse of ``M``), in place of the previous step's
+    acceleration.
     """
     nsteps = zg.shape[0]
     n = M.shape[0]
@@ -126,6 +137,7 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     decay, gain_m = maxwell_coefficients(Gm, eta, dt, exact)
     cur = state0.copy()
     trial = state0.copy()
+    probe = state0.copy()
     B_prev = np.full(m, -1.0)
     B_act = np.zeros(m)
     any_force = False
@@ -150,14 +162,16 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     status, fail_k, fail_res = _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo,
                                       B_hi, klin, mode, Cq, Cv, Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method,
                                       inv_tol, inv_grid, table, inv_work, newton_tol, newton_max, tau_B, slew, any_force,
-                                      Q, V, A, Bs, Fr, Fd, iters, cur, trial, B_prev, B_act, vec, J, work, fp)
+                                      Q, V, A, Bs, Fr, Fd, iters, cur, trial, B_prev, B_act, vec, J, work, fp,
+                                      fd_tangent, probe, paper_start, K, Minv)
     return Q, V, A, Bs, Fr, Fd, iters, status, fail_k, fail_res
 
 
 @njit(cache=True, nogil=True, borrowed=True, error_model="numpy")
 def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
            Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol,
-           newton_max, tau_B, slew, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, B_prev, B_act, vec, J, work, fp):
+           newton_max, tau_B, slew, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, B_prev, B_act, vec, J, work, fp,
+           fd_tangent, probe, paper_start, K, Minv):
     """The time steps of :func:`run_vehicle`, on arrays that it allocated (this function allocates nothing
     and keeps no reference counts: see :func:`msrubber._numba.njit`). Returns ``(status, fail_step,
     fail_residual)``."""
@@ -175,13 +189,33 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
     Fn, dFn, g, r, step = vec[_FN, :m], vec[_DFN, :m], vec[_G, :m], vec[_R, :m], vec[_STEP, :m]
     y = vec[_Y, :ny]
     um, uc = vec[_UM, :n], vec[_UC, :n]
+    ap, srhs = vec[_ASTART, :n], vec[_SRHS, :n]
     for k in range(1, nsteps):
+        # the step's start acceleration: the previous step's, or Eq. (39)'s equilibrium under the new load
+        if paper_start:
+            for d in range(n):
+                acc = 0.0
+                for j in range(ntire):
+                    acc += T[j, d] * kt[j] * zg[k, j]
+                for e in range(n):
+                    acc -= C[d, e] * V[k - 1, e] + K[d, e] * Q[k - 1, e]
+                for i in range(m):
+                    acc -= L[i, d] * Fr[k - 1, i]
+                srhs[d] = acc
+            for d in range(n):
+                acc = 0.0
+                for e in range(n):
+                    acc += Minv[d, e] * srhs[e]
+                ap[d] = acc
+        else:
+            for d in range(n):
+                ap[d] = A[k - 1, d]
         # right-hand side of A q + L^T F = r; the Newmark terms of the previous state once per degree of
-        # freedom, and the predictor (the previous acceleration held over the step)
+        # freedom, and the predictor (the start acceleration held over the step)
         for e in range(n):
-            um[e] = c4 * (Q[k - 1, e] + dt * V[k - 1, e]) + A[k - 1, e]
+            um[e] = c4 * (Q[k - 1, e] + dt * V[k - 1, e]) + ap[e]
             uc[e] = c2 * Q[k - 1, e] + V[k - 1, e]
-            qp_pred[e] = Q[k - 1, e] + dt * V[k - 1, e] + 0.5 * dt * dt * A[k - 1, e]
+            qp_pred[e] = Q[k - 1, e] + dt * V[k - 1, e] + 0.5 * dt * dt * ap[e]
         for d in range(n):
             road = 0.0
             for j in range(ntire):
@@ -208,7 +242,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                     acc += Ainv[d, e] * rhs[e]
                 Q[k, d] = acc
             for d in range(n):
-                V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], A[k - 1, d], dt)
+                V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], ap[d], dt)
             for i in range(m):
                 acc = 0.0
                 for e in range(n):
@@ -278,7 +312,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
         hi = math.inf
         converged = False
         res = math.inf
-        _device_forces(cur, trial, delta, fp, sd, Af, decay, gain_m, F, dF)
+        _device_forces(cur, trial, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, probe)
         for it in range(newton_max + 1):
             for i in range(m):
                 acc = delta[i] - d0[i]
@@ -314,7 +348,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                 # g is increasing in delta (1 + S dF > 0 on every branch): keep a bracket, bisect outside it
                 delta[0], lo, hi = safeguarded_step(delta[0], r[0], delta[0] + step[0] if ok else math.nan,
                                                     delta[0] - r[0] * S[0, 0], lo, hi)
-                _device_forces(cur, trial, delta, fp, sd, Af, decay, gain_m, F, dF)
+                _device_forces(cur, trial, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, probe)
                 continue
             # several devices: damped Newton, the step halved until the force residual falls
             t = 1.0
@@ -322,7 +356,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
             for _ls in range(30):
                 for i in range(m):
                     dnew[i] = delta[i] + t * step[i]
-                _device_forces(cur, trial, dnew, fp, sd, Af, decay, gain_m, Fn, dFn)
+                _device_forces(cur, trial, dnew, fp, sd, Af, decay, gain_m, Fn, dFn, fd_tangent, probe)
                 rn = 0.0
                 for i in range(m):
                     acc = 0.0
@@ -350,7 +384,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                 acc -= AiLT[d, i] * F[i]
             Q[k, d] = acc
         for d in range(n):
-            V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], A[k - 1, d], dt)
+            V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], ap[d], dt)
         for i in range(m):
             Fr[k, i] = F[i]
         cur, trial = trial, cur

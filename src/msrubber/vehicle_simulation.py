@@ -488,7 +488,8 @@ class VehicleSimulation:
                 f(Sinv), codes, Bconst, Bon, float(opts.B_lower), float(opts.B_upper), k_lin, mode, f(Cq), f(Cv),
                 f(Cz), f(G), p, Gm, eta, exact, state0, _method_code(self.inverse_method), float(opts.tol),
                 int(opts.n_grid), float(integ.newton_tol), int(integ.newton_max), float(self.actuator.tau_B),
-                self.actuator.kernel_slew)
+                self.actuator.kernel_slew, integ.tangent == "fd", bool(integ.paper_start), f(K),
+                f(np.linalg.inv(mdl.M)))
 
     def measure(self, road: RoadProfile | None = None, right_road: RoadProfile | None = None) -> dict:
         """The flat metrics of a run on ``road`` (and ``right_road``), for Monte Carlo."""

@@ -121,6 +121,18 @@ def test_reproduce_writes_the_report(tmp_path):
     ratios = [float(v) for v in _re.findall(r"([0-9.]+) at strain", mr["evidence"])]
     assert len(ratios) == 3 and mr["holds"] == str(ratios[0] > ratios[1] > ratios[2])
     assert ratios[0] > ratios[1] > ratios[2]  # the physics: friction's share of the modulus falls with strain
+    # the tables equal those recorded before the one-engine redesign (tests/regression/_reference.py)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("_reference", Path(__file__).parents[1] / "regression" / "_reference.py")
+    refmod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(refmod)
+    recorded = json.loads(refmod.OUT.read_text())
+    tol = 1e-12 if recorded["fingerprint"] == refmod.fingerprint() else 1e-6
+    for name in refmod.REPRODUCE_TABLES:
+        rows = list(_csv.DictReader((out / name).read_text().splitlines()))
+        assert refmod.differences(recorded["outputs"]["reproduce"][name], rows, rel=tol) == [], name
     fig8 = next(r for r in crow if r["claim"].startswith("Fig. 8"))
     assert fig8["holds"] == "False" and "tire deflection" in fig8["evidence"]  # the tire peak rises with the paper's K
     report = (out / "report.md").read_text()

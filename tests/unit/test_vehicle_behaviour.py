@@ -382,3 +382,38 @@ def test_coil_energy_of_every_device_is_r_i_squared():
     expected = 4 * act.resistance * (0.83 / act.tesla_per_ampere) ** 2 * duration
     assert res.metrics["coil_energy_J"] == pytest.approx(expected, rel=1e-12)
     assert VehicleSimulation("full", "passive-off", road, actuator=act).run().metrics["coil_energy_J"] == 0.0
+
+
+@pytest.mark.parametrize("vehicle", ["half", "full"])
+@pytest.mark.parametrize("strategy", ["passive-on", "skyhook", "hinf"])
+def test_finite_difference_tangent_reaches_every_vehicle(vehicle, strategy):
+    """``tangent="fd"`` (``simulate --tangent fd``) reaches the vehicle kernel: the same results as the
+    analytic tangent within Newton's tolerance, converged tightly, but not the same to the last bit (Newton
+    took other steps; it once ignored the option silently)."""
+    from msrubber.simulation import IntegratorOptions
+
+    road = random_road(seed=6, duration=1.5)
+    tight = dict(newton_tol=1e-7, newton_max=80)
+    a = VehicleSimulation(vehicle, strategy, road, integrator=IntegratorOptions(**tight)).run()
+    b = VehicleSimulation(vehicle, strategy, road, integrator=IntegratorOptions(tangent="fd", **tight)).run()
+    scale = float(np.max(np.abs(a.q)))
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-6 * scale)
+    assert not np.array_equal(b.q, a.q)
+
+
+@pytest.mark.parametrize("strategy", ["passive-off", "skyhook", "hinf", "active"])
+def test_eq39_start_reaches_the_general_kernel(strategy):
+    """``paper_start`` (Eq. 39's start acceleration) through the general kernel on the quarter car equals the
+    quarter-car kernel's (both converged tightly), and differs from the default start."""
+    from msrubber.control.strategies import make_strategy
+    from msrubber.simulation import IntegratorOptions, Simulation
+
+    road = bump_road(duration=1.0)
+    opts = IntegratorOptions(newton_tol=1e-7, newton_max=80, paper_start=True)
+    a = Simulation(make_strategy(strategy), road, integrator=opts).run()
+    b = VehicleSimulation("quarter", strategy, road, integrator=opts).run()
+    np.testing.assert_allclose(b.body_acceleration, a.body_acceleration, rtol=0,
+                               atol=1e-7 * float(np.max(np.abs(a.body_acceleration))))
+    c = VehicleSimulation("quarter", strategy, road, integrator=IntegratorOptions(newton_tol=1e-7, newton_max=80)).run()
+    assert not np.allclose(c.body_acceleration, b.body_acceleration, rtol=0,
+                           atol=1e-7 * float(np.max(np.abs(a.body_acceleration))))

@@ -1,0 +1,119 @@
+"""The runs and the comparison behind ``tools/reference_outputs.py`` and ``test_reference_outputs.py``: the
+outputs that guard the one-engine redesign (issue #27, goal 5). See the tool's docstring."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from contextlib import redirect_stderr, redirect_stdout
+from pathlib import Path
+
+OUT = Path(__file__).resolve().parents[1] / "data" / "reference_outputs.json"
+STRATEGIES = ("passive-on", "passive-off", "skyhook", "hinf", "active", "skyhook-continuous", "groundhook", "hybrid",
+              "lqr")
+#: keys that are not results (times, paths)
+VOLATILE = {"compute_time_s", "outputs", "report", "path"}
+#: the runs: (name, arguments of msrubber)
+RUNS = [(f"simulate/{v}/{road}/{s}", ["simulate", "--vehicle", v, "--road", road, "--strategy", s, "--duration",
+                                     "2.0" if v == "full" else "5.0", "--json"])
+        for v in ("quarter", "full") for road in ("bump", "random") for s in STRATEGIES]
+RUNS += [(f"montecarlo/{v}", ["montecarlo", "--vehicle", v, "--realizations", "6", "--duration", "1.0", "--workers",
+                              "1", "--seed", "3", "--json", "--quiet"]) for v in ("quarter", "half")]
+REPRODUCE_TABLES = ("table1_bump_rms.csv", "table2_random_rms.csv", "vehicles.csv")
+
+
+def _strip(obj):
+    if isinstance(obj, dict):
+        return {k: _strip(v) for k, v in obj.items() if k not in VOLATILE}
+    if isinstance(obj, list):
+        return [_strip(v) for v in obj]
+    return obj
+
+
+def run_cli(args) -> dict:
+    """``msrubber ARGS`` in this process; its JSON output without times and paths."""
+    from msrubber.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        try:
+            main(list(args))
+        except SystemExit as exc:
+            if exc.code not in (0, None):
+                raise RuntimeError(f"msrubber {' '.join(args)}: {err.getvalue().strip()}") from None
+    return _strip(json.loads(out.getvalue()))
+
+
+def reproduce_tables() -> dict:
+    with tempfile.TemporaryDirectory() as d:
+        r = subprocess.run([sys.executable, "-m", "msrubber", "reproduce", "--out", d, "--spread-seeds", "2",
+                            "--mc-realizations", "4", "--quiet"], capture_output=True, text=True,
+                           env={k: v for k, v in os.environ.items() if k != "MSRUBBER_DEBUG"})
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr)
+        return {name: list(csv.DictReader((Path(d) / name).read_text().splitlines())) for name in REPRODUCE_TABLES}
+
+
+def record(with_reproduce: bool) -> dict:
+    data = {name: run_cli(args) for name, args in RUNS}
+    if with_reproduce:
+        data["reproduce"] = reproduce_tables()
+    return data
+
+
+def differences(ref, new, path="", rel=1e-12) -> list[str]:
+    """Every place where ``new`` differs from ``ref`` by more than ``rel`` (numbers) or at all (the rest)."""
+    out = []
+    if isinstance(ref, dict) and isinstance(new, dict):
+        for k in sorted(set(ref) | set(new)):
+            if k not in new or k not in ref:
+                out.append(f"{path}/{k}: {'missing' if k not in new else 'new'}")
+            else:
+                out += differences(ref[k], new[k], f"{path}/{k}", rel)
+        return out
+    if isinstance(ref, list) and isinstance(new, list):
+        if len(ref) != len(new):
+            return [f"{path}: {len(ref)} items, now {len(new)}"]
+        for i, (a, b) in enumerate(zip(ref, new)):
+            out += differences(a, b, f"{path}[{i}]", rel)
+        return out
+    if isinstance(ref, bool) or isinstance(new, bool) or ref is None or new is None:
+        return [] if ref == new else [f"{path}: {ref!r} -> {new!r}"]
+    try:  # numbers, also as the text of a CSV cell
+        fa, fb = float(ref), float(new)
+    except (TypeError, ValueError):
+        return [] if ref == new else [f"{path}: {ref!r} -> {new!r}"]
+    if fa == fb or (math.isnan(fa) and math.isnan(fb)):
+        return []
+    if abs(fb - fa) > rel * max(abs(fa), abs(fb)):
+        return [f"{path}: {fa!r} -> {fb!r} (relative {abs(fb - fa) / max(abs(fa), abs(fb)):.3g})"]
+    return []
+
+
+def fingerprint() -> dict:
+    """What bit-for-bit equality depends on: the Python and numerical packages and the BLAS kernels."""
+    import numba
+    import numpy
+    import scipy
+    import scipy.linalg  # noqa: F401 - loads SciPy's own BLAS, so that both are listed
+
+    out = {"python": platform.python_version(), "machine": platform.machine(), "numpy": numpy.__version__,
+           "scipy": scipy.__version__, "numba": numba.__version__}
+    try:
+        from threadpoolctl import threadpool_info
+
+        out["blas"] = sorted(f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
+                             for i in threadpool_info()
+                             if any(f"/{k}.libs/" in str(i.get("filepath", "")) for k in ("numpy", "scipy")))
+    except ImportError:
+        out["blas"] = []
+    return out
+
+
