@@ -568,7 +568,7 @@ def _road_options(f):
     return f
 
 
-def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed):
+def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=False):
     from .roads import iso8608_gq, road_from_csv
     from .study.build import paper_bump, paper_random_road
 
@@ -581,21 +581,67 @@ def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed):
         return paper_random_road(seed, g, speed_kmh, duration, dt)
     if road_class or gq is not None:
         raise click.UsageError("--class and --gq describe a random road; a road file has its own profile")
-    return road_from_csv(kind, dt=dt, speed=None if speed_kmh is None else speed_kmh / 3.6, duration=duration)
+    return road_from_csv(kind, dt=dt, speed=None if speed_kmh is None else speed_kmh / 3.6, duration=duration,
+                         detrend=detrend)
 
 
 @cli.command()
-@click.option("--kind", type=click.Choice(["bump", "random"]), required=True,
+@click.option("--kind", type=click.Choice(["bump", "random"]), default=None,
               help="bump: Eq. (48), H = 0.04 m, L = 5 m; random: Eq. (49) by the FFT method.")
 @_road_options
-@click.option("--out", type=click.Path(dir_okay=False), callback=_out_file, required=True, help="CSV with columns time_s, elevation_m.")
+@click.option("--out", type=click.Path(dir_okay=False), callback=_out_file, default=None,
+              help="CSV with columns time_s, elevation_m (with --classify: the PSD, frequency_cycles_per_m, psd_m3).")
+@click.option("--classify", "classify", type=click.Path(dir_okay=False), default=None, metavar="FILE.csv",
+              help="Classify a measured profile (elevation_m against distance_m, or time_s with --speed-kmh) by "
+                   "ISO 8608: Welch PSD, Gd(n0) with w = 2 and a free fit of the waviness, the class.")
+@click.option("--detrend", type=click.Choice(["linear", "none"]), default="linear", show_default=True,
+              help="With --classify: remove each Welch segment's least-squares line (the grade), or its mean only.")
+@click.option("--json", "as_json", is_flag=True,
+              help="With --classify: print one JSON object (gd_n0_m3, waviness, gd_n0_free_m3, class, "
+                   "band_cycles_per_m, ...).")
+@click.option("--plot", type=click.Path(dir_okay=False), callback=_out_file, default=None,
+              help="With --classify: the PSD against the ISO 8608 classes (PNG).")
 @_quiet_option
-def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out, quiet):
-    """Write a road profile (elevation against time) as CSV."""
-    r = _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed)
-    r.to_csv(out)
-    if not quiet:
-        click.echo(f"wrote {r.time_s.size} samples ({r.description}) to {out}", err=True)
+def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out, classify, detrend, as_json, plot, quiet):
+    """Write a road profile (elevation against time) as CSV, or classify a measured one (--classify)."""
+    ctx = click.get_current_context()
+    if classify is None:
+        for name in ("detrend", "as_json", "plot"):
+            if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT:
+                raise click.UsageError(f"--{name.replace('as_', '')} belongs to --classify")
+        if kind is None or out is None:
+            raise click.UsageError("give --kind and --out to write a profile, or --classify FILE.csv")
+        r = _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed)
+        r.to_csv(out)
+        if not quiet:
+            click.echo(f"wrote {r.time_s.size} samples ({r.description}) to {out}", err=True)
+        return
+    for name in ("kind", "road_class", "gq", "duration", "dt", "seed"):
+        if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT:
+            raise click.UsageError(f"--{name.replace('road_', '').replace('_', '-')} describes a profile to write; "
+                                   "--classify reads one")
+    from pathlib import Path
+
+    from .roads import read_profile_csv
+    from .roads.classify import classify_profile
+
+    axis, x, z = read_profile_csv(classify)
+    if axis == "time_s":
+        if speed_kmh is None:
+            raise click.UsageError(f"{classify}: a profile against time_s needs --speed-kmh (the distance is "
+                                   "speed x time)")
+        x = x * speed_kmh / 3.6
+    elif speed_kmh is not None:
+        raise click.UsageError(f"{classify}: the profile is against distance_m; --speed-kmh has no meaning here")
+    cl = classify_profile(x, z, detrend=detrend, source=Path(classify).name)
+    if out:
+        cl.to_csv(out)
+    if plot:
+        cl.plot(plot)
+    if as_json:
+        _emit_json(cl.to_dict())
+    else:
+        click.echo(cl.summary())
 
 
 def _gain(gain: str, seed: int):
@@ -672,7 +718,8 @@ def _vehicle_gain(gain, seed, model):
 
 
 def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                      inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, per_device=None):
+                      inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, per_device=None,
+                      detrend=False):
     from .materials import MSRubber
     from .roads import iso8608_gq, random_road_pair, road_from_csv
     from .vehicle.model import load_vehicle
@@ -692,7 +739,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     if right_road is not None:
         if model.type != "full":
             raise click.UsageError("--right-road needs a full car (two tracks)")
-        right = road_from_csv(right_road, dt=rd.dt, speed=speed, duration=float(rd.time_s[-1]))
+        right = road_from_csv(right_road, dt=rd.dt, speed=speed, duration=float(rd.time_s[-1]), detrend=detrend)
     elif model.type == "full" and road_kind == "random":
         g = iso8608_gq(road_class) if road_class else (wang2021.RANDOM_ROAD["gq"] if gq is None else gq)
         rd, right = random_road_pair(g, speed, float(rd.time_s[-1]), rd.dt, seed, tracks, track_width=track_width(model))
@@ -758,13 +805,16 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
               help="Half or full car: another strategy for one device, by name (front, rear; front_left, "
                    "front_right, rear_left, rear_right), e.g. rear=passive-off; repeatable. The others run "
                    "--strategy.")
+@click.option("--detrend", is_flag=True,
+              help="A road file (and --right-road): remove the profile's least-squares straight line (its grade) "
+                   "before simulating.")
 @click.option("--json", "as_json", is_flag=True,
               help="One JSON object: rms (body_acceleration, suspension_deflection, tire_deflection, "
                    "weighted_body_acceleration, dynamic_tire_load), peak, vdv, coil_energy_J, compute_time_s, "
                    "newton_iterations.")
 def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, duration, dt, seed, params, gain,
              force_mode, inverse_method, tangent, newton_tol, newton_max, out, plot, vehicle, tracks, right_road, seat,
-             device_strategy, as_json):
+             device_strategy, detrend, as_json):
     """Simulate a car with MS-rubber suspensions (Newmark-beta with Newton, Sec. 4.1): the paper's quarter
     car by default, or a half or full car (--vehicle), each device under the strategy at its corner."""
     from .control.strategies import make_strategy
@@ -773,11 +823,14 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
     from .vehicle.actuator import FieldActuator
 
     actuator = FieldActuator(tau_B=tau_b, slew_rate=slew_rate)
-    rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed)
+    if detrend and road_kind in ("bump", "random"):
+        raise click.UsageError(f"--detrend is for a road file; the {road_kind} road has no grade")
+    rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=detrend)
     integ = IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent)
     if vehicle != "quarter" or right_road is not None or seat is not None or device_strategy:
         _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                          inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, device_strategy)
+                          inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, device_strategy,
+                          detrend)
         return
     K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
     lqr = None

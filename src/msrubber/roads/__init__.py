@@ -15,11 +15,19 @@ from ..exceptions import DataError, InputError
 from ..limits import MAX_SPEED_KMH, check_quantity, check_record, check_seed
 
 __all__ = ["RoadProfile", "bump_road", "random_road", "random_road_pair", "track_coherence", "road_from_csv",
-           "ISO8608_CLASSES", "iso8608_gq", "road_psd"]
+           "read_profile_csv", "detrend_grade", "ISO8608_CLASSES", "iso8608_gq", "iso8608_class", "road_psd"]
 
 #: ISO 8608 geometric-mean displacement PSD Gd(n0) [m^3] at n0 = 0.1 cycles/m, waviness w = 2
 #: (class A lies in [0, 32e-6), B in [32e-6, 128e-6), ... each class a factor 4 above the last).
 ISO8608_CLASSES = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+
+
+def iso8608_class(gd_n0: float) -> str:
+    """The ISO 8608 class A-H of a displacement PSD Gd(n0) [m^3] (w = 2): class A below 32e-6 m^3, then a
+    factor 4 per class, each class from twice the previous one's geometric mean (H from 131072e-6)."""
+    check_quantity("Gd(n0)", gd_n0, "m^3", low=0.0, low_open=True)
+    i = 0 if gd_n0 < 32e-6 else min(7, int(math.floor(math.log(gd_n0 / 32e-6, 4) + 1e-12)) + 1)
+    return "ABCDEFGH"[i]
 
 
 def iso8608_gq(road_class: str) -> float:
@@ -205,19 +213,15 @@ def random_road_pair(gq_n0: float = 64e-6, speed: float = 60 / 3.6, duration: fl
 MAX_ELEVATION_M = 1.0e4
 
 
-def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: float | None = None) -> RoadProfile:
-    """A profile from a CSV file with ``elevation_m`` against ``time_s`` or ``distance_m``.
-
-    Distance needs ``speed`` [m/s]. The profile is linearly interpolated onto a grid of step ``dt``
-    [s], from 0 to the last sample (or to ``duration`` [s], which must not exceed the profile by more
-    than half a step).
+def read_profile_csv(path) -> tuple[str, np.ndarray, np.ndarray]:
+    """``(axis, x, elevation)`` of a profile CSV: ``elevation_m`` [m] against ``time_s`` [s] or
+    ``distance_m`` [m] (``axis`` names which), validated.
 
     Raises
     ------
     DataError
         For a malformed file (the message names the file, line and column), non-increasing times or
-        distances, an elevation beyond 1e4 m, a missing speed for a distance profile, or a profile
-        shorter than ``duration``.
+        distances, or an elevation beyond 1e4 m.
     """
     import csv as _csv
     from pathlib import Path
@@ -241,12 +245,45 @@ def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: 
         k = int(np.argmax(z_abs))
         raise DataError(f"{p}: elevation_m = {cols['elevation_m'][k]!r} in data row {k + 1} is beyond "
                         f"{MAX_ELEVATION_M:g} m (wrong unit?)")
+    return axis, x, cols["elevation_m"]
+
+
+def detrend_grade(x, z) -> np.ndarray:
+    """``z`` [m] less its least-squares straight line over ``x`` (the road's mean grade)."""
+    x = np.asarray(x, dtype=float)
+    z = np.asarray(z, dtype=float)
+    slope, intercept = np.polyfit(x - x[0], z, 1)
+    return z - (intercept + slope * (x - x[0]))
+
+
+def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: float | None = None,
+                  detrend: bool = False) -> RoadProfile:
+    """A profile from a CSV file with ``elevation_m`` against ``time_s`` or ``distance_m``.
+
+    Distance needs ``speed`` [m/s]. The profile is linearly interpolated onto a grid of step ``dt``
+    [s], from 0 to the last sample (or to ``duration`` [s], which must not exceed the profile by more
+    than half a step). ``detrend``: remove the profile's least-squares straight line first (a measured
+    profile carries the road's grade, which the car would otherwise climb as a slow ramp).
+
+    Raises
+    ------
+    DataError
+        For a malformed file (the message names the file, line and column), non-increasing times or
+        distances, an elevation beyond 1e4 m, a missing speed for a distance profile, or a profile
+        shorter than ``duration``.
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    axis, x, elevation = read_profile_csv(p)
     if axis == "distance_m":
         if speed is None:
             raise DataError(f"{p}: a profile against distance_m needs a speed (--speed-kmh)")
         _check_speed(speed)
         x = x / speed
     x = x - x[0]
+    if detrend:
+        elevation = detrend_grade(x, elevation)
     check_quantity("dt", dt, "s", low=0.0, low_open=True)
     covered = float(x[-1])
     if duration is None:
@@ -256,5 +293,5 @@ def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: 
         t = _grid(duration, dt)
         if t[-1] > covered + 0.5 * dt:  # a fraction of a step beyond the end is the grid's rounding
             raise DataError(f"{p}: the profile covers {covered:.6g} s, shorter than the {t[-1]:.6g} s asked for")
-    z = np.interp(t, x, cols["elevation_m"])
-    return RoadProfile(t, z, "file", f"{p.name} ({axis})")
+    z = np.interp(t, x, elevation)
+    return RoadProfile(t, z, "file", f"{p.name} ({axis}{', detrended' if detrend else ''})")
