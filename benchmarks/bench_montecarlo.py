@@ -57,20 +57,28 @@ def _median_calls(fns, rounds=41):
     return [statistics.median(t) for t in ts]
 
 
-def overhead_table():
-    """Kernel, metrics and Python overhead per strategy, on one 5 s road."""
+def _nine_strategies():
+    """``(cfg, sims, road, zg)``: the Monte Carlo job's nine prepared simulations (compiled) and one 5 s road."""
     from msrubber.control.strategies import ALL_STRATEGIES
     from msrubber.experiments.montecarlo import MonteCarloConfig, _prepared, _simulate_realisation
     from msrubber.roads import random_road
-    from msrubber.simulation import _metric_parameters
-    from msrubber.simulation_kernel import run_quarter_car, simulate_metrics
-    from msrubber.vehicle.comfort import _wk_design
 
     cfg = MonteCarloConfig(realizations=2, strategies=ALL_STRATEGIES).to_dict()
     _simulate_realisation(cfg, (0,))
     sims = _prepared(json.dumps(cfg, sort_keys=True))
     road = random_road(seed=1)
-    zg = np.ascontiguousarray(road.elevation_m)
+    return cfg, sims, road, np.ascontiguousarray(road.elevation_m)
+
+
+def overhead_table():
+    """Kernel, metrics and Python overhead per strategy, on one 5 s road."""
+    from msrubber.experiments.montecarlo import _simulate_realisation
+    from msrubber.roads import random_road
+    from msrubber.simulation import _metric_parameters
+    from msrubber.simulation_kernel import run_quarter_car, simulate_metrics
+    from msrubber.vehicle.comfort import _wk_design
+
+    cfg, sims, road, zg = _nine_strategies()
     design = _wk_design(road.dt)
     print("per strategy, one 5 s road (5000 steps), medians:")
     print(f"  {'strategy':20s} {'kernel':>9s} {'metrics':>9s} {'Python':>9s}")
@@ -105,16 +113,9 @@ def overhead_table():
 
 def kernel_seconds_per_road():
     """The compiled kernels' own time for one 5 s road under all nine strategies (no metrics) [s]."""
-    from msrubber.control.strategies import ALL_STRATEGIES
-    from msrubber.experiments.montecarlo import MonteCarloConfig, _prepared, _simulate_realisation
-    from msrubber.roads import random_road
     from msrubber.simulation_kernel import run_quarter_car
 
-    cfg = MonteCarloConfig(realizations=2, strategies=ALL_STRATEGIES).to_dict()
-    _simulate_realisation(cfg, (0,))
-    sims = _prepared(json.dumps(cfg, sort_keys=True))
-    road = random_road(seed=1)
-    zg = np.ascontiguousarray(road.elevation_m)
+    _, sims, road, zg = _nine_strategies()
     args = [s._kernel_arguments(road.dt) for _, s in sims]
     return sum(_median_calls([lambda a=a: run_quarter_car(zg, *a) for a in args], rounds=21))
 

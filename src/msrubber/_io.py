@@ -335,6 +335,24 @@ def read_json(path: str | os.PathLike[str], what: str = "JSON file", error: type
         raise error(f"{path}: the {what} is nested too deeply") from None
 
 
+def read_csv_header(path: str | os.PathLike[str], what: str = "data file",
+                    error: type[MSRubberError] = DataError) -> list[str]:
+    """The column names of a CSV file: its first line that is neither blank nor a ``#`` comment ([] if
+    there is none or it is malformed; :func:`read_csv_columns` then says what is wrong).
+
+    Raises
+    ------
+    error
+        For any reason that :func:`read_text` names.
+    """
+    text = read_text(path, what, error)
+    head = next((ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")), "")
+    try:
+        return [h.strip() for h in next(csv.reader([head]))] if head else []
+    except csv.Error:
+        return []
+
+
 def read_csv_columns(path: str | os.PathLike[str], columns: tuple[str, ...], positive: tuple[str, ...] = (),
                      nonnegative: tuple[str, ...] = (), maximum: dict[str, float] | None = None
                      ) -> dict[str, np.ndarray]:

@@ -1145,6 +1145,65 @@ def explore(strategies, objectives, design, population, generations, realization
 
 
 @cli.group()
+def records():
+    """Test-rig records: force and displacement time series at a field or coil current (CSV).
+
+    `records import` converts a rig's raw files (the UTFSM MR-damper format) into the records format,
+    `records check` validates records and summarises them. The format: docs/data-format.md.
+    """
+
+
+@records.command("import")
+@click.argument("raw", nargs=-1, required=True, type=click.Path(dir_okay=False), metavar="RAW.txt ...")
+@click.option("--format", "fmt", type=click.Choice(["utfsm"]), default="utfsm", show_default=True,
+              help="utfsm: whitespace columns time [s], displacement [mm], velocity [mm/s], force [N]; the current "
+                   "in the file name (<amplitude>mm<frequency>Hz<current>A.txt, x for the decimal point).")
+@click.option("--current-a", type=Quantity("A", low=0.0, high=100.0), default=None,
+              help="Coil current [A] of every file (default: from each file's name).")
+@click.option("--out-dir", type=click.Path(file_okay=False), callback=_out_dir, required=True,
+              help="Folder for the records, one <name>.csv per raw file.")
+@click.option("--json", "as_json", is_flag=True, help="Print {records: [{source, file, samples, ...}]}.")
+@_quiet_option
+def records_import(raw, fmt, current_a, out_dir, as_json, quiet):
+    """Convert raw rig files into records (time_s, displacement_m, force_N, current_A)."""
+    from pathlib import Path
+
+    from ._io import ensure_dir
+    from .identification.records import import_utfsm
+
+    stems = [Path(r).stem for r in raw]
+    dup = sorted({s for s in stems if stems.count(s) > 1})
+    if dup:
+        raise click.UsageError(f"two raw files would both become {dup[0]}.csv")
+    recs = [import_utfsm(r, current_A=current_a) for r in raw]  # every file is read before any is written
+    folder = ensure_dir(out_dir)
+    out = []
+    for r, stem in zip(recs, stems):
+        target = folder / f"{stem}.csv"
+        r.to_csv(target)
+        out.append({**r.to_dict(), "file": str(target)})
+        if not quiet and not as_json:
+            click.echo(f"wrote {target}: {r.summary()}", err=True)
+    if as_json:
+        _emit_json({"records": out})
+
+
+@records.command("check")
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False), metavar="FILE.csv ...")
+@click.option("--json", "as_json", is_flag=True, help="Print {records: [{source, samples, dt_s, ...}]}.")
+def records_check(files, as_json):
+    """Validate records (an error names the file, the column and the value) and summarise each."""
+    from .identification.records import read_record_csv
+
+    recs = [read_record_csv(f) for f in files]
+    if as_json:
+        _emit_json({"records": [r.to_dict() for r in recs]})
+        return
+    for r in recs:
+        click.echo(r.summary())
+
+
+@cli.group()
 def study():
     """Studies: your material, vehicle, control and roads in one TOML file, run with caching.
 

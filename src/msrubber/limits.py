@@ -75,6 +75,16 @@ VEHICLE_LIMITS = {
 }
 
 
+def _finite_float(name: str, value, unit: str, error) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} = {value!r} is not a number [{unit}]") from None
+    if not math.isfinite(v):
+        raise error(f"{name} = {value!r} is not finite [{unit}]")
+    return v
+
+
 def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False, error=InputError) -> float | int:
     """A vehicle or device value of ``kind`` (a key of :data:`VEHICLE_LIMITS`) as a number within its
     limits; ``allow_zero`` admits 0 below the lowest positive value (a parallel spring or damper that is
@@ -93,12 +103,7 @@ def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False
             raise error(f"{name} = {value!r} must be a positive integer")
         v = int(value)
     else:
-        try:
-            v = float(value)
-        except (TypeError, ValueError, OverflowError):
-            raise error(f"{name} = {value!r} is not a number [{unit}]") from None
-        if not math.isfinite(v):
-            raise error(f"{name} = {value!r} is not finite [{unit}]")
+        v = _finite_float(name, value, unit, error)
     if allow_zero and v == 0:
         return v
     u = "" if unit == "-" else f" {unit}"
@@ -120,12 +125,7 @@ def check_quantity(name: str, value, unit: str, *, low: float | None = None, hig
     InputError
         Naming the quantity, the value, the unit and the bound that it breaks.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} = {value!r} is not a number [{unit}]") from None
-    if not math.isfinite(v):
-        raise InputError(f"{name} = {value!r} is not finite [{unit}]")
+    v = _finite_float(name, value, unit, InputError)
     if low is not None and (v < low or (low_open and v == low)):
         raise InputError(f"{name} = {v!r} {unit} must be {'>' if low_open else '>='} {low:g} {unit}")
     if high is not None and (v > high or (high_open and v == high)):

@@ -126,3 +126,16 @@ def test_simulate_detrends_a_road_file(tmp_path):
         runs[(name, bool(extra))] = json.loads(out)["rms"]["suspension_deflection"]
     assert runs[("graded.csv", True)] == pytest.approx(runs[("flat.csv", False)], rel=1e-9)
     assert runs[("graded.csv", False)] > 1.2 * runs[("flat.csv", False)]
+
+
+def test_band_limited_noise_has_its_band_and_unit_rms():
+    """The inverse model's test signal: unit RMS, zero mean, and no power outside [f_low, f_high]."""
+    from msrubber.signals import band_limited_noise
+
+    x = band_limited_noise(4000, 1e-3, 5.0, 25.0, np.random.default_rng(3))
+    assert np.sqrt(np.mean(x**2)) == pytest.approx(1.0, rel=1e-12) and abs(np.mean(x)) < 1e-12
+    f = np.fft.rfftfreq(x.size, 1e-3)
+    P = np.abs(np.fft.rfft(x)) ** 2
+    outside = (f > 0) & ((f < 5.0) | (f > 25.0))
+    assert np.sum(P[outside]) < 1e-20 * np.sum(P)
+    assert np.sum(P[(f >= 5.0) & (f < 10.0)]) > 0.1 * np.sum(P)

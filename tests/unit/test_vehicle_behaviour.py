@@ -22,7 +22,7 @@ from msrubber.materials import MSRubber
 from msrubber.parameter_sets import DEFAULT_MAXWELL, get_parameter_set
 from msrubber.roads import bump_road, random_road, random_road_pair
 from msrubber.vehicle.actuator import FieldActuator
-from msrubber.vehicle.device import EQ30_MODULUS, MSRubberDevice
+from msrubber.vehicle.device import EQ30_MODULUS
 from msrubber.vehicle.model import full_vehicle, half_vehicle, quarter_vehicle
 from msrubber.vehicle_simulation import PAPER_K, VehicleSimulation, road_inputs, track_width
 
@@ -417,3 +417,17 @@ def test_eq39_start_reaches_the_general_kernel(strategy):
     c = VehicleSimulation("quarter", strategy, road, integrator=IntegratorOptions(newton_tol=1e-7, newton_max=80)).run()
     assert not np.allclose(c.body_acceleration, b.body_acceleration, rtol=0,
                            atol=1e-7 * float(np.max(np.abs(a.body_acceleration))))
+
+
+def test_finite_difference_tangent_reaches_the_quarter_car():
+    """The same for the quarter car's own front end (``Simulation``)."""
+    from msrubber.control.strategies import make_strategy
+    from msrubber.simulation import IntegratorOptions, Simulation
+
+    road = random_road(seed=6, duration=1.5)
+    tight = dict(newton_tol=1e-7, newton_max=80)
+    a = Simulation(make_strategy("skyhook"), road, integrator=IntegratorOptions(**tight)).run()
+    b = Simulation(make_strategy("skyhook"), road, integrator=IntegratorOptions(tangent="fd", **tight)).run()
+    np.testing.assert_allclose(b.suspension_deflection, a.suspension_deflection, rtol=0,
+                               atol=1e-6 * float(np.max(np.abs(a.suspension_deflection))))
+    assert not np.array_equal(b.suspension_deflection, a.suspension_deflection)

@@ -223,18 +223,12 @@ def read_profile_csv(path) -> tuple[str, np.ndarray, np.ndarray]:
         For a malformed file (the message names the file, line and column), non-increasing times or
         distances, or an elevation beyond 1e4 m.
     """
-    import csv as _csv
     from pathlib import Path
 
-    from .._io import read_csv_columns, read_text
+    from .._io import read_csv_columns, read_csv_header
 
     p = Path(path)
-    text = read_text(p, "road file", DataError)
-    head = next((ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")), "")
-    try:
-        names = [h.strip() for h in next(_csv.reader([head]))] if head else []
-    except _csv.Error:
-        names = []
+    names = read_csv_header(p, "road file", DataError)
     axis = "time_s" if "time_s" in names else ("distance_m" if "distance_m" in names else "time_s")
     cols = read_csv_columns(p, (axis, "elevation_m"))
     x = cols[axis]
