@@ -10,8 +10,7 @@ from .simulation import _save, wrap_title
 
 def plot_road_classification(cl, path) -> None:
     """Welch's PSD, its third-octave means, the fits (w = 2 and free) and the class boundaries, log-log."""
-    from ..roads import ISO8608_CLASSES
-    from ..roads.classify import N0, class_boundaries
+    from ..roads import ISO8608_CLASSES, ISO8608_N0 as N0
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
@@ -26,8 +25,9 @@ def plot_road_classification(cl, path) -> None:
     ax.loglog(n, cl.gd_n0_free_m3 * (n / N0) ** -cl.waviness, "--", color="C0",
               label=f"free: Gd(n0) = {cl.gd_n0_free_m3:.3g} m³, w = {cl.waviness:.2f}")
     nb = np.geomspace(0.011, 2.83, 20)
-    for c, g in class_boundaries().items():
-        ax.loglog(nb, g * (nb / N0) ** -2, color="0.85", lw=0.8, zorder=0)
+    for c, g in ISO8608_CLASSES.items():  # the boundary above each class: twice its geometric mean
+        if c != "H":
+            ax.loglog(nb, 2.0 * g * (nb / N0) ** -2, color="0.85", lw=0.8, zorder=0)
     for c, g in ISO8608_CLASSES.items():
         ax.text(2.83, g * (2.83 / N0) ** -2, f" {c}", va="center", fontsize=8, color="0.5")
     ax.axvspan(lo, hi, color="C2", alpha=0.06, label="band used")

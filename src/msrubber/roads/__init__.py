@@ -15,11 +15,14 @@ from ..exceptions import DataError, InputError
 from ..limits import MAX_SPEED_KMH, check_quantity, check_record, check_seed
 
 __all__ = ["RoadProfile", "bump_road", "random_road", "random_road_pair", "track_coherence", "road_from_csv",
-           "read_profile_csv", "detrend_grade", "ISO8608_CLASSES", "iso8608_gq", "iso8608_class", "road_psd"]
+           "read_profile_csv", "detrend_grade", "ISO8608_CLASSES", "ISO8608_N0", "iso8608_gq", "iso8608_class",
+           "road_psd"]
 
 #: ISO 8608 geometric-mean displacement PSD Gd(n0) [m^3] at n0 = 0.1 cycles/m, waviness w = 2
 #: (class A lies in [0, 32e-6), B in [32e-6, 128e-6), ... each class a factor 4 above the last).
 ISO8608_CLASSES = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+#: ISO 8608's reference spatial frequency n0 [cycles/m]
+ISO8608_N0 = 0.1
 
 
 def iso8608_class(gd_n0: float) -> str:

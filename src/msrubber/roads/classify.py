@@ -29,14 +29,14 @@ import numpy as np
 from scipy import signal
 
 from ..exceptions import DataError, InputError
-from . import ISO8608_CLASSES, iso8608_class
+from . import ISO8608_CLASSES, ISO8608_N0, iso8608_class
 
 __all__ = ["ISO8608_BAND", "N0", "RoadClassification", "classify_profile"]
 
 #: ISO 8608's band of spatial frequency [cycles/m]
 ISO8608_BAND = (0.011, 2.83)
 #: reference spatial frequency [cycles/m]
-N0 = 0.1
+N0 = ISO8608_N0
 #: fewest samples of a profile to classify
 MIN_SAMPLES = 256
 
@@ -168,8 +168,3 @@ def classify_profile(distance_m, elevation_m, detrend: str = "linear", source: s
     return RoadClassification(gd_fixed, float(-slope), float(math.exp(intercept)), iso8608_class(gd_fixed),
                               (float(lo), float(hi)), f, G, np.array(centres), np.array(means), dx,
                               float(x[-1] - x[0]), detrend, source)
-
-
-def class_boundaries() -> dict:
-    """Gd(n0) [m^3] of the boundary above each class A-G (twice its geometric mean)."""
-    return {c: 2.0 * g for c, g in ISO8608_CLASSES.items() if c != "H"}
