@@ -299,8 +299,8 @@ MUTATIONS = [
              (U + "test_norms.py::test_lightly_damped_modes_are_not_crossing_candidates",)),
     # --- #31: the norm check
     Mutation("norm-check-on-axis-only", "control/norms.py",
-             "cand = np.unique(np.concatenate([[0.0], np.abs(lam.imag), np.abs(poles.imag), np.abs(poles)]))",
-             "cand = np.unique(np.concatenate([[0.0], np.abs(lam[np.abs(lam.real) < 1e-8].imag)]))",
+             "extra = [np.abs(lam.imag), np.abs(poles.imag), np.abs(poles)]",
+             "extra = [np.abs(lam[np.abs(lam.real) < 1e-8].imag)]",
              (U + "test_norms.py::test_every_low_claim_is_refuted",)),
     Mutation("norm-check-feedthrough", "control/norms.py", "    if d_norm > level:  # the response tends",
              "    if False:  # the response tends", (U + "test_norms.py::test_every_low_claim_is_refuted",)),

@@ -1037,10 +1037,12 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
     return out, sum(o.evaluations for o in objectives), len(starts) * len(objectives)
 
 
-def _norm_or_inf(plant: LTIPlant, K, method: str = "auto") -> ClosedLoopNorm:
-    """The closed-loop norm, or an unusable (infinite) one if every norm algorithm fails."""
+def _norm_or_inf(plant: LTIPlant, K, method: str = "auto", check: str = "fast") -> ClosedLoopNorm:
+    """The closed-loop norm, or an unusable (infinite) one if every norm algorithm fails. ``check``: the
+    AB13DD check (:func:`msrubber.control.norms.hinf_norm`); the design's own values use ``fast``, its
+    certification ``thorough``."""
     try:
-        return closed_loop_hinf_norm(plant, K, method=method)
+        return closed_loop_hinf_norm(plant, K, method=method, check=check)
     except SolverError:
         return ClosedLoopNorm(math.inf, False, math.nan, math.nan)
 
@@ -1322,7 +1324,7 @@ def synthesize_sof_hinf(
         if best is not None and not value <= best[0].norm * (1 + 1e-6):
             break
         K = st.fixed + np.where(st.mask, K, 0.0)  # exactly the fixed values (scaling round-off)
-        certs = [_norm_or_inf(p, K, method="control") for p in plants]
+        certs = [_norm_or_inf(p, K, method="control", check="thorough") for p in plants]
         if not all(c.stable and math.isfinite(c.norm) for c in certs):
             continue
         worst = max(certs, key=lambda c: c.norm)

@@ -140,8 +140,12 @@ def _exceeds(A, B, C, D, g: float, refine: bool = True) -> tuple[float, float] |
     neighbouring candidates; they are evaluated in one batched solve. ``refine`` then zooms into the
     :data:`REFINED_MAXIMA` highest local maxima of those values (a shrinking 7-point grid between each
     maximum's neighbours, until the grid is flat to 1e-9), so that a claim below a sharp peak by more than
-    the level's 1e-6 is refuted even where no candidate lands on the peak; without it (the optimiser's
-    inner loop) the check costs one eigenvalue problem and one batched solve."""
+    the level's 1e-6 is refuted even where no candidate lands on the peak. Without ``refine`` (the
+    optimiser's inner loop, thousands of calls) the candidates are only the crossings that
+    :func:`_crossings` accepts (with 0, the point beyond and the midpoints), and a level without one
+    costs one eigenvalue problem and no solve: as fast as the check was before, and as blind where the
+    solver moves crossings off the axis; the thorough check of the certification then names the
+    difference (the design's note)."""
     d_norm = float(np.linalg.norm(D, 2)) if D.any() else 0.0
     level = g * (1.0 + 1e-6)
     if not math.isfinite(level):
@@ -151,11 +155,17 @@ def _exceeds(A, B, C, D, g: float, refine: bool = True) -> tuple[float, float] |
     if not level > d_norm * (1.0 + 1e-9):
         return None
     try:
-        lam = np.linalg.eigvals(_hamiltonian(A, B, C, D, level))
-        poles = np.linalg.eigvals(A)
+        if refine:
+            lam = np.linalg.eigvals(_hamiltonian(A, B, C, D, level))
+            poles = np.linalg.eigvals(A)
+            extra = [np.abs(lam.imag), np.abs(poles.imag), np.abs(poles)]
+        else:  # the inner loop's check: the crossings of _crossings only, and no solve without one
+            extra = [_crossings(A, B, C, D, level, 1.0)]
+            if extra[0].size == 0:
+                return None
     except (np.linalg.LinAlgError, ValueError):
         return None
-    cand = np.unique(np.concatenate([[0.0], np.abs(lam.imag), np.abs(poles.imag), np.abs(poles)]))
+    cand = np.unique(np.concatenate([[0.0], *extra]))
     cand = cand[np.isfinite(cand)]
     pts = np.unique(np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:]), [2.0 * cand[-1] + 1.0]]))
     try:  # one batched evaluation: a plant with many lightly damped modes gives many candidates
@@ -245,8 +255,9 @@ def hinf_norm(A, B, C, D, method: str = "auto", tol: float = 1e-10, check: str =
     check : {"thorough", "fast"}
         How an AB13DD answer is checked: ``thorough`` evaluates the response at every Hamiltonian
         eigenvalue's frequency and the poles' and refines the highest local maxima, so that an answer
-        more than 1e-6 below the peak is refuted; ``fast`` (the optimiser's inner loop) skips the
-        refinement.
+        more than 1e-6 below the peak is refuted; ``fast`` (the optimiser's inner loop) evaluates only
+        the crossings that are on the axis (or perturbed off it without their mirror image), as the check
+        did before 2026-12-17, with the feedthrough and the level set's ends.
 
     Returns
     -------
