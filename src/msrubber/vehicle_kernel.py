@@ -98,6 +98,16 @@ def _device_forces(cur, trial, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent
             dF[i] = Af[i] * (s_h - stress) / h
 
 
+@njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
+def _matvec_into(Mat, x, out):
+    """``out = Mat @ x`` (square, summed in column order, as the loops it replaces)."""
+    for d in range(out.shape[0]):
+        acc = 0.0
+        for e in range(x.shape[0]):
+            acc += Mat[d, e] * x[e]
+        out[d] = acc
+
+
 #: rows of the loop's scratch array (:func:`_steps`)
 _VECTORS = ("rhs", "w", "q_pred", "d0", "delta", "delta_new", "F", "dF", "F_new", "dF_new", "g", "r", "step", "y",
             "u_mass", "u_damping", "a_start", "start_rhs")
@@ -202,11 +212,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                 for i in range(m):
                     acc -= L[i, d] * Fr[k - 1, i]
                 srhs[d] = acc
-            for d in range(n):
-                acc = 0.0
-                for e in range(n):
-                    acc += Minv[d, e] * srhs[e]
-                ap[d] = acc
+            _matvec_into(Minv, srhs, ap)
         else:
             for d in range(n):
                 ap[d] = A[k - 1, d]
@@ -236,11 +242,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                         t1 -= GCz[i, j] * zg[k, j]
                     acc += L[i, d] * t1
                 rhs[d] += acc
-            for d in range(n):
-                acc = 0.0
-                for e in range(n):
-                    acc += Ainv[d, e] * rhs[e]
-                Q[k, d] = acc
+            _matvec_into(Ainv, rhs, Q[k])
             for d in range(n):
                 V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], ap[d], dt)
             for i in range(m):
@@ -297,11 +299,7 @@ def _steps(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bcons
                 fp[i, 3] = B
             Bs[k, i] = B
         # --- the linear part, eliminated: q = w - Ainv L^T F, delta = d0 - S F
-        for d in range(n):
-            acc = 0.0
-            for e in range(n):
-                acc += Ainv[d, e] * rhs[e]
-            w[d] = acc
+        _matvec_into(Ainv, rhs, w)
         for i in range(m):
             acc = 0.0
             for d in range(n):
