@@ -547,17 +547,25 @@ def _sorted_maxwell(v: dict[str, float], nmx: int) -> dict[str, float]:
     return out
 
 
-def _uncertainty(prob: _Problem, x: np.ndarray, names: list[str]):
-    """Standard errors, 95 % intervals, correlation and conditioning from the Jacobian at ``x``."""
+def _uncertainty(prob, x: np.ndarray, names: list[str], from_x=_from_x, dv_dx=_dv_dx, jacobian=None):
+    """Standard errors, 95 % intervals, correlation and conditioning from the Jacobian at ``x``.
+
+    ``prob`` has ``residuals(x)``; ``from_x(name, x)`` and ``dv_dx(name, x)`` map an internal coordinate
+    to its value; ``jacobian`` (optional) is the Jacobian at ``x`` if the caller has it. Returns
+    ``(se, ci, corr, cond, warnings)``.
+    """
     r0 = prob.residuals(x)
     n, p = r0.size, x.size
-    J = np.empty((n, p))
-    for j in range(p):
-        h = 1e-6 * max(1.0, abs(x[j]))
-        xp, xm = x.copy(), x.copy()
-        xp[j] += h
-        xm[j] -= h
-        J[:, j] = (prob.residuals(xp) - prob.residuals(xm)) / (2 * h)
+    if jacobian is not None:
+        J = np.asarray(jacobian)
+    else:
+        J = np.empty((n, p))
+        for j in range(p):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            xp, xm = x.copy(), x.copy()
+            xp[j] += h
+            xm[j] -= h
+            J[:, j] = (prob.residuals(xp) - prob.residuals(xm)) / (2 * h)
     dof = max(n - p, 1)
     s2 = float(np.sum(r0**2) / dof)
     JTJ = J.T @ J
@@ -572,14 +580,14 @@ def _uncertainty(prob: _Problem, x: np.ndarray, names: list[str]):
     t = float(stats.t.ppf(0.975, dof))
     se, ci = {}, {}
     for j, name in enumerate(names):
-        se[name] = float(abs(_dv_dx(name, x[j])) * sd_x[j])
-        lo, hi = _from_x(name, x[j] - t * sd_x[j]), _from_x(name, x[j] + t * sd_x[j])
+        se[name] = float(abs(dv_dx(name, x[j])) * sd_x[j])
+        lo, hi = from_x(name, x[j] - t * sd_x[j]), from_x(name, x[j] + t * sd_x[j])
         ci[name] = (float(min(lo, hi)), float(max(lo, hi)))
     warn = []
     if cond > 1e8:
         warn.append(f"poorly identifiable: condition number of the scaled J^T J is {cond:.3g} (> 1e8)")
     for j, name in enumerate(names):
-        v = _from_x(name, x[j])
+        v = from_x(name, x[j])
         lo, hi = ci[name]
         if math.isfinite(lo) and math.isfinite(hi) and max(hi - v, v - lo) > WIDE_CI * abs(v):
             warn.append(f"poorly identifiable: the 95 % interval of {name} [{lo:.4g}, {hi:.4g}] is wider than "
