@@ -56,7 +56,7 @@ __all__ = ["RecordFitResult", "fit_records", "predict_record", "relative_rms_err
 
 MODELS = ("msrubber", "bouc-wen")
 #: the largest Bouc-Wen substep [s] (docs/interpretations.md D2)
-MAX_SUBSTEP_S = 2.5e-4
+MAX_SUBSTEP_S = 1.0e-3
 #: a start's log-scale spread around the records' own scales (a factor of 4 either way)
 _SPREAD = math.log(4.0)
 
@@ -224,11 +224,11 @@ def _dv_dx(name, x):
 
 def _box(name, v, scale_load):
     """Search bounds of a coordinate around its heuristic value ``v``: six decades either way for a
-    positive parameter, deltas in (-0.999, 1e4), gamma/beta in [-1, 1], the force offset within ten load
+    positive parameter, deltas in (-0.999, 1e4), gamma/beta in [-0.99, 1], the force offset within ten load
     scales."""
     k = _kind(name)
-    if name == "gamma_ratio":
-        return -1.0, 1.0
+    if name == "gamma_ratio":  # -beta < gamma <= beta (a finite yield force)
+        return -0.99, 1.0
     if name == "f0":
         return -10.0 * scale_load, 10.0 * scale_load
     if k == "log1p":
@@ -305,7 +305,8 @@ class RecordFitResult:
             "units": self.frame.units,
             "excitation_unit": self.excitation_unit,
             "parameters": dict(self.parameters),
-            "ci95": {k: list(v) for k, v in self.ci95.items()},
+            # an interval end beyond the double range (an unidentified parameter) is null
+            "ci95": {k: [e if math.isfinite(e) else None for e in v] for k, v in self.ci95.items()},
             "standard_errors": dict(self.standard_errors),
             "fixed": dict(self.fixed),
             "actuator": {"tau_b_s": self.tau_b, "identified": self.tau_b_identified},
@@ -321,7 +322,9 @@ class RecordFitResult:
             "source": self._source(),
         }
 
-    def summary(self) -> str:
+    def summary(self, warnings: bool = True) -> str:
+        """A plain-text report: the parameters with their intervals, the errors per record, the notes and
+        (with ``warnings``) the identifiability warnings."""
         lines = [f"{self.model} fit on {len(self.relative_rms_error['records'])} records ({self.frame.units} units, "
                  f"excitation in {self.excitation_unit}), {self.starts} starts, {self.elapsed_s:.1f} s"]
         w = max(len(k) for k in self.parameters)
@@ -336,10 +339,10 @@ class RecordFitResult:
             lines.append(f"relative RMS force error, {title} records: overall {100 * err['overall']:.2f} %")
             for name, e in err["records"].items():
                 lines.append(f"  {name}: {100 * e:.2f} %")
-        lines += [f"note: {n}" for n in self.notes] + [f"warning: {m}" for m in self.warnings]
+        lines += [f"note: {n}" for n in self.notes] + ([f"warning: {m}" for m in self.warnings] if warnings else [])
         return "\n".join(lines) + "\n"
 
-    def plot(self, directory, records: Sequence[RigRecord] = ()) -> list:
+    def plot(self, directory) -> list:
         """Measured and model loops per record (force against displacement and against velocity), one
         PNG each; returns the paths."""
         from ..plotting.records import plot_record_loops

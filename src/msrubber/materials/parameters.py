@@ -227,8 +227,13 @@ def load_parameters(path: str | os.PathLike[str]) -> MSRubberParameters:
 
     p = Path(path)
     data = read_json(p, "parameters file", ParameterError)
+    if isinstance(data, Mapping) and data.get("model") == "bouc-wen":
+        raise ParameterError(f"{p}: holds Bouc-Wen MR-damper parameters, not MS-rubber ones")
+    if isinstance(data, Mapping) and data.get("units") == "force":
+        raise ParameterError(f"{p}: the parameters were fitted in force units (N, m), not as a material (Pa); fit "
+                             "the records again with the device's geometry (msrubber fit-records --device FILE)")
     if isinstance(data, Mapping) and "parameters" in data and isinstance(data["parameters"], Mapping):
-        # the output of ``msrubber fit --json`` nests them; accept that too
+        # the output of ``msrubber fit --json`` and ``fit-records`` nests them; accept that too
         data = data["parameters"]
     return MSRubberParameters.from_dict(data, origin=str(p))
 

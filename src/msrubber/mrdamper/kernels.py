@@ -47,7 +47,7 @@ PARAM_NAMES = ("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0", "k1", "f0
 N_PARAMS = len(PARAM_NAMES)
 N_STATE = 4
 #: Newton's tolerance on the substep's z and y increments (relative to the saturation level of z)
-_TOL = 1e-13
+_TOL = 1e-12
 _MAX_ITER = 40
 
 
@@ -69,11 +69,19 @@ def _powabs(z, n):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _substep(z0, y0, x, xd, h, alpha, c0, c1, k0, gamma, beta, A, n):
     """One backward-Euler substep of (z, y) to the substep's end, where the deflection is x and its rate
-    xd. Returns (z, y, yd, converged)."""
+    xd. Returns (z, y, yd, converged).
+
+    The exact z never leaves [-M, M], M = max(|z0|, z_sat), z_sat = (A/(beta + gamma))^(1/n) (at z_sat
+    loading stops, and unloading moves z inwards); Newton's iterates are projected onto it. A result
+    counts as converged only with a positive Jacobian determinant there: for a long substep in unloading
+    the backward-Euler equation can have a second, spurious root, where it is negative (the caller then
+    splits the substep).
+    """
     cs = c0 + c1
     z = z0
     y = y0
-    zscale = (A / (beta + gamma)) ** (1.0 / n) if beta + gamma > 0.0 else 1.0
+    zsat = (A / (beta + gamma)) ** (1.0 / n)
+    M = max(abs(z0), zsat)
     ok = False
     for _ in range(_MAX_ITER):
         yd = (alpha * z + c0 * xd + k0 * (x - y)) / cs
@@ -101,13 +109,19 @@ def _substep(z0, y0, x, xd, h, alpha, c0, c1, k0, gamma, beta, A, n):
             break
         dz = (r1 * j22 - r2 * j12) / det
         dy = (j11 * r2 - j21 * r1) / det
-        z -= dz
+        z_new = min(max(z - dz, -M), M)
+        dz = z - z_new
+        z = z_new
         y -= dy
-        if abs(dz) <= _TOL * zscale and abs(dy) <= _TOL * (abs(y) + zscale):
-            ok = True
+        if abs(dz) <= _TOL * M and abs(dy) <= _TOL * (abs(y) + M):
+            ok = det > 0.0
             break
     yd = (alpha * z + c0 * xd + k0 * (x - y)) / cs
     return z, y, yd, ok
+
+
+#: the finest split of a substep whose Newton iterations did not converge (2**_MAX_SPLIT pieces)
+_MAX_SPLIT = 10
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -115,9 +129,11 @@ def step_into(state, x, xd, u, dt, nsub, p, out):
     """One step of ``dt`` [s] to deflection ``x`` [m] and rate ``xd`` [m/s] at effective current ``u``,
     in ``nsub`` substeps.
 
+    A substep whose Newton iterations do not converge (the rate changes too much within it, or the
+    n = 1 kink at z = 0) is done again in 2, 4, ... pieces, up to 2**10, from the same start.
     ``state`` (float64[4], not modified) is the committed state; ``out`` receives the new one.
-    Returns ``(force [N], converged)``; ``converged`` is False if Newton's method did not converge in
-    some substep (the state is then the last iterate).
+    Returns ``(force [N], converged)``; ``converged`` is False if even the finest split failed somewhere
+    (the state is then the last iterate).
     """
     alpha = p[0] + p[1] * u
     c0 = p[2] + p[3] * u
@@ -126,12 +142,24 @@ def step_into(state, x, xd, u, dt, nsub, p, out):
     x0, xd0 = state[0], state[1]
     z, y = state[2], state[3]
     yd = 0.0
-    h = dt / nsub
     ok_all = True
-    for j in range(1, nsub + 1):
-        s = j / nsub
-        z, y, yd, ok = _substep(z, y, x0 + s * (x - x0), xd0 + s * (xd - xd0), h, alpha, c0, c1, k0, gamma,
-                                beta, A, n)
+    for j in range(nsub):
+        s0 = j / nsub
+        pieces = 1
+        while True:
+            zt, yt = z, y
+            ok = True
+            for i in range(1, pieces + 1):
+                s = s0 + i / (pieces * nsub)
+                zt, yt, yd, oki = _substep(zt, yt, x0 + s * (x - x0), xd0 + s * (xd - xd0), dt / (nsub * pieces),
+                                           alpha, c0, c1, k0, gamma, beta, A, n)
+                if not oki:
+                    ok = False
+                    break
+            if ok or pieces >= 2**_MAX_SPLIT:
+                break
+            pieces *= 2
+        z, y = zt, yt
         ok_all = ok_all and ok
     out[0] = x
     out[1] = xd

@@ -40,7 +40,8 @@ class BoucWenParameters:
     """The 13 parameters of Spencer's phenomenological model (see :mod:`msrubber.mrdamper.kernels`).
 
     Conditions checked: every value finite; ``A``, ``beta``, ``c0a + c1a`` and ``n >= 1`` positive;
-    ``|gamma| <= beta`` (the hysteresis loop is then bounded and dissipative); ``alpha_a, c0a, c1a, k0,
+    ``-beta < gamma <= beta`` (the loop is then dissipative, and z saturates at ``(A/(beta + gamma))^(1/n)``
+    under loading, a finite yield force); ``alpha_a, c0a, c1a, k0,
     k1 >= 0``. The current-dependent ``alpha, c0, c1`` must stay >= 0 over the command range, which the
     device checks, since it knows the range.
     """
@@ -76,9 +77,9 @@ class BoucWenParameters:
                 raise ParameterError(f"Bouc-Wen parameter {k} = {getattr(self, k)!r} must be > 0")
         if self.n < 1.0:
             raise ParameterError(f"Bouc-Wen parameter n = {self.n!r} must be >= 1")
-        if abs(self.gamma) > self.beta:
-            raise ParameterError(f"Bouc-Wen parameter gamma = {self.gamma!r} must satisfy |gamma| <= beta = "
-                                 f"{self.beta!r} (a bounded, dissipative loop)")
+        if not -self.beta < self.gamma <= self.beta:
+            raise ParameterError(f"Bouc-Wen parameter gamma = {self.gamma!r} must satisfy -beta < gamma <= beta = "
+                                 f"{self.beta!r} (a bounded, dissipative loop with a finite yield force)")
         if self.c0a + self.c1a <= 0:
             raise ParameterError("Bouc-Wen parameters c0a + c1a must be > 0")
         if self.command_unit not in ("A", "V"):

@@ -37,7 +37,7 @@ from .device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 from .quarter_car import WANG2021_QUARTER_CAR
 
 __all__ = ["VehicleModel", "quarter_vehicle", "half_vehicle", "full_vehicle", "vehicle_from_dict", "load_vehicle",
-           "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS"]
+           "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS", "load_device"]
 
 GRAVITY = 9.80665
 _DEVICE_KEYS = ("layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")
@@ -132,6 +132,19 @@ def _device(spec, where: str) -> MSRubberDevice:
         return MSRubberDevice(**kw)
     except ParameterError as exc:
         raise ParameterError(f"{where}.device: {exc}") from None
+
+
+def load_device(spec) -> MSRubberDevice:
+    """A device from a mapping with the device keys, or from a JSON file that holds such an object (or a
+    quarter-car vehicle file, whose ``device`` it takes)."""
+    if isinstance(spec, (MSRubberDevice, Mapping)) or spec is None:
+        return _device(spec, "device")
+    from .._io import read_json
+
+    data = read_json(spec, "device file", ParameterError)
+    if isinstance(data, Mapping) and "device" in data:
+        data = data["device"]
+    return _device(data, str(spec))
 
 
 def _assemble(type_, dof_names, masses, body_dofs, corners, source):
