@@ -9,6 +9,7 @@ chosen so that a case that *succeeds* stays cheap (short records, few realisatio
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 
@@ -72,6 +73,9 @@ GOOD_CELLS = {
     "strain": st.floats(-0.05, 0.05).map(repr),
     "target_stress_Pa": st.floats(-5e3, 5e3).map(repr),
     "elevation_m": st.floats(-0.05, 0.05).map(repr),
+    "displacement_m": st.floats(-0.02, 0.02).map(repr),
+    "force_N": st.floats(-1500, 1500).map(repr),
+    "current_A": st.sampled_from(["0", "0.5", "1"]),
 }
 BAD_CELL = st.one_of(BAD_NUMBERS, st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
                      st.sampled_from(["1e300", "-1e300", "1e11", "-0.01", "101"]))
@@ -214,6 +218,58 @@ def test_fuzz_synth_data(opts, out, params):
        out=st.sampled_from(["p.json"] * 4 + ["/proc/p.json", "dir/p.json"]), flags=st.lists(st.sampled_from(["--json"]), max_size=1))
 def test_fuzz_fit(data, opts, out, flags):
     run_case(["fit", "data.csv", "--out", out, "--starts", "1", "--no-joint", *opts, *flags], {"data.csv": data})
+
+
+@st.composite
+def record_bytes(draw):
+    """A rig record: a clean one (uniform time, a sine and a friction-like force), or one with a hostile
+    change (the acceptance list of issue #28), or any damaged CSV."""
+    if draw(st.integers(0, 3)) == 0:
+        return draw(csv_bytes(["time_s", "displacement_m", "force_N", "current_A"], max_rows=40))
+    n = draw(st.integers(16, 120))
+    amp, cur = draw(st.floats(1e-3, 0.02)), draw(st.sampled_from([0.0, 0.5, 1.0]))
+    rows = [[repr(0.005 * k), repr(amp * math.sin(0.3 * k)), repr((200 + 1000 * cur) * math.tanh(20 * math.cos(0.3 * k))),
+             repr(cur if k < n // 2 or not draw(st.booleans()) else 1.0)] for k in range(n)]
+    hostile = draw(st.sampled_from(["none"] * 4 + ["unsorted", "nan", "text", "mm", "one", "negative", "kN"]))
+    k = draw(st.integers(1, n - 2))
+    if hostile == "unsorted":
+        rows[k], rows[k + 1] = rows[k + 1], rows[k]
+    elif hostile == "nan":
+        rows[k][draw(st.integers(0, 3))] = "nan"
+    elif hostile == "text":
+        rows[k][3] = "high"
+    elif hostile == "mm":
+        rows = [[r[0], repr(float(r[1]) * 1e3 + 2.0), r[2], r[3]] for r in rows]
+    elif hostile == "one":
+        rows = rows[:1]
+    elif hostile == "negative":
+        rows[k][3] = "-0.5"
+    elif hostile == "kN":
+        rows = [[r[0], r[1], repr(float(r[2]) * 1e-7), r[3]] for r in rows]
+    return ("time_s,displacement_m,force_N,current_A\n" + "\n".join(",".join(r) for r in rows) + "\n").encode()
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(data=record_bytes(),
+       opts=options(("--model", st.sampled_from(["msrubber", "bouc-wen", "x"])),
+                    ("--units", st.sampled_from(["force", "force", "material", "x"])),
+                    ("--layers", numbers(["10", "0", "3"])), ("--stacks", numbers(["2", "0"])),
+                    ("--layer-thickness", numbers(["0.04", "0", "2"])), ("--layer-area", numbers(["0.01", "0", "20"])),
+                    ("--tesla-per-ampere", numbers(["0.5", "0", "-1"])), ("--fix", st.sampled_from(["k0=1", "k0", "zz=2", "mu_e0=nan"])),
+                    ("--tau-b", numbers(["0.01", "0", "20"])), ("--n-maxwell", numbers(["1", "2", "7"])),
+                    ("--validate", st.sampled_from(["data.csv", "none.csv"])), ("--max-substep", numbers(["1e-3", "0"]))),
+       out=st.sampled_from(["p.json"] * 4 + ["/proc/p.json", "dir/p.json"]), flags=st.lists(st.sampled_from(["--json"]), max_size=1))
+def test_fuzz_fit_records(data, opts, out, flags):
+    run_case(["fit-records", "data.csv", "--out", out, "--starts", "1", *opts, *flags], {"data.csv": data})
+
+
+@settings(max_examples=30, **SETTINGS)
+@given(data=record_bytes(), model=st.sampled_from(["msrubber", "bouc-wen"]),
+       flags=st.lists(st.sampled_from(["--json"]), max_size=1))
+def test_fuzz_fit_records_files(data, model, flags):
+    """Good options, hostile records: a clean record is fitted (exit 0), any other refused in one line."""
+    run_case(["fit-records", "data.csv", "--out", "p.json", "--starts", "1", "--units", "force", "--model", model,
+              *flags], {"data.csv": data})
 
 
 @settings(max_examples=40, **SETTINGS)

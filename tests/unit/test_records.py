@@ -83,6 +83,9 @@ def test_hostile_records_are_refused_with_the_value(tmp_path, lines, needle):
     assert needle in str(exc.value), str(exc.value)
     code, out, err = invoke(["records", "check", "r.csv"], tmp_path)
     assert code == 2 and len(err.splitlines()) == 1 and needle in err
+    code, out, err = invoke(["fit-records", "r.csv", "--units", "force", "--out", "p.json"], tmp_path)
+    assert code == 2 and len(err.splitlines()) == 1 and needle in err
+    assert not (tmp_path / "p.json").exists()
 
 
 def test_a_record_beyond_the_work_limit_is_refused(tmp_path, monkeypatch):

@@ -397,13 +397,13 @@ def _levels(inputs):
     return float(np.min(v)), float(np.max(v))
 
 
-def _scales(inputs, lo_level):
-    """Load and motion scales of the records: peak load at the lowest and highest excitation, median
-    motion amplitude and rate."""
+def _scales(inputs):
+    """Load and motion scales of the records: the peak load of the records at the lowest and at the
+    highest excitation (a record's excitation: its median), the median motion amplitude and rate."""
     peak = np.array([np.max(np.abs(i.measured)) for i in inputs])
-    lev = np.array([np.max(i.v) for i in inputs])
-    L_lo = float(np.median(peak[lev <= lo_level + 1e-12 * max(1.0, abs(lo_level))]))
-    L_hi = float(np.median(peak[lev >= np.max(lev) - 1e-12 * max(1.0, abs(np.max(lev)))]))
+    lev = np.array([np.median(i.v) for i in inputs])
+    L_lo = float(np.median(peak[lev == np.min(lev)]))
+    L_hi = float(np.median(peak[lev == np.max(lev)]))
     X = float(np.median([np.max(np.abs(i.x - np.mean(i.x))) for i in inputs]))
     V = float(np.median([np.max(np.abs(i.xd)) for i in inputs]))
     return L_lo, max(L_hi, L_lo), X, V
@@ -411,7 +411,7 @@ def _scales(inputs, lo_level):
 
 def _heuristic(model, inputs, n_maxwell):
     e_lo, e_hi = _levels(inputs)
-    L, L_hi, X, V = _scales(inputs, e_lo)
+    L, L_hi, X, V = _scales(inputs)
     ratio = L_hi / L - 1.0
     if model == "msrubber":
         h = {"mu_e0": 0.1 * L / X, "tau_fmax0": 0.5 * L, "gamma_half0": 0.05 * X,
