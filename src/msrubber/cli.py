@@ -1253,7 +1253,7 @@ def _held(ctx, param, values):
               help="Hold the actuator's lag at this value [s]. Default: identified if a record switches its current "
                    "or field, else 0.")
 @click.option("--starts", type=click.IntRange(1, 1000), default=8, show_default=True,
-              help="Starts of the least squares (one from the records' scales, the rest a scrambled Sobol set).")
+              help="Starts of the least squares (one from the records' scales, the rest a scrambled Halton set).")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the starts.")
 @click.option("--max-substep", type=Quantity("s", 1e-7, 1.0), default=1e-3, show_default=True,
               help="Bouc-Wen: the largest integration substep [s].")

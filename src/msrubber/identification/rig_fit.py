@@ -2,7 +2,7 @@
 
 The model is simulated over each record with the compiled kernels, the record's own motion and field
 (or current) as inputs, and the force residual is minimised by :func:`scipy.optimize.least_squares` from
-several starts (one from the records' own scales, the others a seeded scrambled Sobol set around it).
+several starts (one from the records' own scales, the others a seeded scrambled Halton set around it).
 
 Two models:
 
@@ -59,6 +59,8 @@ MODELS = ("msrubber", "bouc-wen")
 MAX_SUBSTEP_S = 1.0e-3
 #: a start's log-scale spread around the records' own scales (a factor of 4 either way)
 _SPREAD = math.log(4.0)
+#: candidates screened per start (one evaluation each; the best ``starts - 1`` are run)
+SCREEN = 4
 
 
 def relative_rms_error(measured: np.ndarray, model: np.ndarray) -> float:
@@ -482,7 +484,8 @@ def fit_records(
         The actuator's lag [s]: held at this value; None: identified if a record switches its
         excitation, else held at 0.
     starts : int
-        One start from the records' scales plus ``starts - 1`` seeded scrambled-Sobol starts around it.
+        One start from the records' scales plus the ``starts - 1`` best by objective of ``4 (starts - 1)``
+        seeded scrambled-Halton points around it.
     seed : int
         Seed of the starts.
     max_substep : float
@@ -562,13 +565,13 @@ def fit_records(
     hi = np.array([_box(n, heur[n], scale_load)[1] for n in free])
     x_h = np.array([_to_x(n, heur[n]) for n in free])
     xs = [np.clip(x_h, lo, hi)]
-    if starts > 1:
-        u = qmc.Sobol(len(free), scramble=True, seed=seed).random(starts - 1)
+    if starts > 1:  # SCREEN times as many candidates as starts, of which the best by objective are run
+        u = qmc.Halton(len(free), scramble=True, seed=seed).random(SCREEN * (starts - 1))
         for row in u:
             x = x_h.copy()
             for j, n in enumerate(free):
-                if n == "gamma_ratio":
-                    x[j] = 2.0 * row[j] - 1.0
+                if n == "gamma_ratio":  # starts in the hysteretic regime 0 <= gamma <= beta
+                    x[j] = row[j]
                 elif n == "f0":
                     x[j] = (2.0 * row[j] - 1.0) * 0.05 * scale_load
                 else:
@@ -576,6 +579,9 @@ def fit_records(
             xs.append(np.clip(x, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)))
     prob = _Problem(model, inputs, held, free, n_maxwell, max_substep, workers)
     try:
+        if len(xs) > starts:
+            screened = [float(np.sum(prob.residuals(x) ** 2)) for x in xs[1:]]
+            xs = [xs[0]] + [xs[1 + k] for k in np.argsort(screened, kind="stable")[: starts - 1]]
         best = None
         for k, x0 in enumerate(xs):
             try:

@@ -121,7 +121,7 @@ def _substep(z0, y0, x, xd, h, alpha, c0, c1, k0, gamma, beta, A, n):
 
 
 #: the finest split of a substep whose Newton iterations did not converge (2**_MAX_SPLIT pieces)
-_MAX_SPLIT = 10
+_MAX_SPLIT = 6
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -130,7 +130,7 @@ def step_into(state, x, xd, u, dt, nsub, p, out):
     in ``nsub`` substeps.
 
     A substep whose Newton iterations do not converge (the rate changes too much within it, or the
-    n = 1 kink at z = 0) is done again in 2, 4, ... pieces, up to 2**10, from the same start.
+    n = 1 kink at z = 0) is done again in 2, 4, ... pieces, up to 2**6, from the same start.
     ``state`` (float64[4], not modified) is the committed state; ``out`` receives the new one.
     Returns ``(force [N], converged)``; ``converged`` is False if even the finest split failed somewhere
     (the state is then the last iterate).
