@@ -135,6 +135,11 @@ BROKEN = [
     (BASE + '\n[material]\nparams = "round9"\n', "material.params", "neither a parameter-set name"),
     (BASE + '\n[material]\nparams = "wang2021-round3"\ndata = "d.csv"\n', "material.data", "not both"),
     (BASE + '\n[material.fit]\nstarts = 2\n', "material.fit", "needs material.data"),
+    (BASE + '\n[material]\ndata = "d.csv"\nrecords = ["r.csv"]\n', "material.records", "not both"),
+    (BASE + '\n[material]\nrecords = []\n', "material.records", "one or more file paths"),
+    (BASE + '\n[material]\nrecords = ["nope.csv"]\n', "material.records", "no such file"),
+    (BASE + '\n[material]\nvalidate = ["s.toml"]\n', "material.validate", "needs material.records"),
+    (BASE + '\n[material]\nrecords = ["s.toml"]\n', "material.records", "missing column time_s"),
     (BASE + '\n[vehicle]\ntype = "bus"\n', "vehicle.type", "choose one of"),
     (BASE + '\n[vehicle]\nseat = [0.5, 0.1]\n', "vehicle.seat", "half or full car"),
     (BASE + '\n[actuator]\ntau_b = -1.0\n', "actuator.tau_b", ">= 0"),
@@ -421,3 +426,52 @@ seed = 4
     with pytest.raises(StudyError, match="control.hinf's alpha"):
         parse_study(text.replace('["passive-off", "skyhook-continuous", "lqr"]', '["hinf"]').replace(
             '{ skyhook-continuous = { c_sky = 650.0 }, lqr = { rho = 3.0 } }', '{ hinf = { alpha = 2.0 } }'), "s.toml")
+
+
+def test_a_study_fits_its_material_to_rig_records(tmp_path):
+    """[material] records: the MS-rubber model fitted to rig records (written here from MSRubber.simulate,
+    the paper's round-3 material in the paper's device, coil currents at the actuator's 0.25 T/A), then
+    the rest of the chain on the identified material."""
+    from msrubber import MSRubber, get_parameter_set
+    from msrubber.identification.records import RigRecord
+    from msrubber.vehicle import WANG2021_DEVICE as dev
+
+    truth = get_parameter_set("wang2021-round3")
+    dt = 1e-3
+    files = []
+    for amp, f, current in ((0.004, 2.0, 0.0), (0.004, 2.0, 2.0), (0.002, 10.0, 3.0), (0.008, 1.0, 1.0)):
+        t = np.arange(int(3 / f / dt) + 1) * dt
+        x = amp * np.sin(2 * np.pi * f * t)
+        stress, _ = MSRubber(truth).simulate(x[1:] * dev.strain_per_deflection, 0.25 * current, dt)
+        name = f"r{amp}-{f}-{current}.csv"
+        RigRecord(t, x, np.concatenate([[0.0], stress]) * dev.force_per_stress, np.full(t.size, current),
+                  source=name).to_csv(tmp_path / name)
+        files.append(name)
+    (tmp_path / "s.toml").write_text(f"""
+[study]
+name = "rig"
+[material]
+records = {json.dumps(files[:3])}
+validate = {json.dumps(files[3:])}
+fit = {{ n_maxwell = 3, starts = 2 }}
+[control]
+strategies = ["passive-on"]
+[[roads]]
+name = "bump"
+kind = "bump"
+duration = 0.5
+""")
+    code, out, err = invoke(["study", "run", "s.toml", "--out", "out", "--json"], tmp_path)
+    assert code == 0, err
+    d = json.loads(out)
+    for key in ("mu_e0", "tau_fmax0", "delta1"):
+        assert d["parameters"][key] == pytest.approx(getattr(truth, key), rel=0.05), key
+    assert "Fitted to 3 rig records" in (tmp_path / "out" / "report.md").read_text()
+    assert "relative RMS force error" in (tmp_path / "out" / "fit.md").read_text()
+    code, out, err = invoke(["study", "run", "s.toml", "--out", "out", "--json"], tmp_path)
+    assert code == 0 and json.loads(out)["stages"][0]["status"] == "cached"
+    # a record with a wrong unit is refused on the key that names it, before any work
+    text = (tmp_path / files[0]).read_text()
+    (tmp_path / files[0]).write_text(text.replace(",0.0\n", ",500.0\n"))
+    code, out, err = invoke(["study", "check", "s.toml"], tmp_path)
+    assert code == 2 and "material.records" in err and "milliamperes given as amperes" in err, err

@@ -156,8 +156,64 @@ def _say(progress):
 
 
 # ------------------------------------------------------------------------------------- stages
-def _material_stage(study: Study, cache: _Cache, say) -> tuple[MSRubberParameters, dict | None, StageRecord]:
+def _records_geometry(study: Study, vehicle):
+    """The device that converts the study's rig records to the material: ``[material.geometry]``, else the
+    vehicle's device (every corner's must then be the same)."""
+    from ..vehicle.model import load_device, load_vehicle
+
+    if study.geometry is not None:
+        return load_device(study.geometry)
+    devices = load_vehicle(vehicle).devices
+    first = devices[0]
+    geometry = lambda d: (d.layers, d.stacks, d.layer_thickness, d.layer_area)  # noqa: E731
+    if any(geometry(d) != geometry(first) for d in devices[1:]):
+        raise InputError(f"{study.origin}: the vehicle's devices differ in their geometry; give [material.geometry] "
+                         "(the device the records were measured on)")
+    return first
+
+
+def _records_stage(study: Study, vehicle, cache: _Cache, say):
+    """``[material] records``: the MS-rubber model fitted to rig records in material units (the device's
+    geometry; currents converted by the actuator's tesla_per_ampere)."""
     t0 = time.perf_counter()
+    dev = _records_geometry(study, vehicle)
+    tpa = study.actuator["tesla_per_ampere"]
+    names = ", ".join(Path(p).name for p in study.material_records)
+    key = _hash({"records": [_file_hash(p) for p in study.material_records],
+                 "validate": [_file_hash(p) for p in study.material_validate], "fit": study.fit,
+                 "geometry": [dev.layers, dev.stacks, dev.layer_thickness, dev.layer_area], "tesla_per_ampere": tpa,
+                 "version": __version__})
+    hit = cache.get("material", key)
+    if hit is not None:
+        say(f"material: the fit of the records {names} from the cache")
+        return (MSRubberParameters.from_dict(hit["parameters"]), hit["fit"],
+                StageRecord("material", key, "cached", time.perf_counter() - t0, names))
+    import warnings
+
+    from ..identification import IdentifiabilityWarning
+    from ..identification.records import read_record_csv
+    from ..identification.rig_fit import Frame, fit_records
+
+    say(f"material: fitting the MS-rubber model to {len(study.material_records)} rig records ...")
+    frame = Frame("material", dev.strain_per_deflection, dev.force_per_stress, tpa)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        res = fit_records([read_record_csv(p) for p in study.material_records], "msrubber", frame=frame,
+                          validate=[read_record_csv(p) for p in study.material_validate],
+                          n_maxwell=study.fit["n_maxwell"], starts=study.fit["starts"], seed=study.fit["seed"])
+    params = res.material_parameters()
+    fit = {**res.to_dict(), "kind": "records",
+           "report_markdown": f"# Fit of rig records\n\n```\n{res.summary()}```\n"}
+    cache.put("material", key, {"parameters": params.to_dict(), "fit": fit})
+    say(f"    relative RMS force error {100 * res.relative_rms_error['overall']:.2f} % (overall)")
+    return params, fit, StageRecord("material", key, "ran", time.perf_counter() - t0, names)
+
+
+def _material_stage(study: Study, cache: _Cache, say, vehicle="quarter") -> tuple[MSRubberParameters, dict | None,
+                                                                                  StageRecord]:
+    t0 = time.perf_counter()
+    if study.material_records:
+        return _records_stage(study, vehicle, cache, say)
     if study.material_data is None:
         params = resolve_parameters(study.material_params)
         if not params.G:
@@ -317,9 +373,9 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
     cache = _Cache(out, force)
     stages = []
 
-    params, fit, rec = _material_stage(study, cache, say)
-    stages.append(rec)
     vehicle = _vehicle_spec(study)
+    params, fit, rec = _material_stage(study, cache, say, vehicle)
+    stages.append(rec)
     model = None
     vtype = "quarter"
     if vehicle != "quarter":
@@ -436,7 +492,11 @@ def _report(res: StudyResult, figures: dict, vtype: str) -> str:
         L += [st.description, ""]
     L += [f"msrubber {__version__}; study file `{Path(st.origin).name}` (copied as `study.toml`). Every number "
           "below comes from this run or its cache (`stages.json`).", "", "## Material", ""]
-    if res.fit is not None:
+    if res.fit is not None and res.fit.get("kind") == "records":
+        e = res.fit["relative_rms_error"]
+        L.append(f"Fitted to {len(e['records'])} rig records ({', '.join(f'`{n}`' for n in e['records'])}; relative RMS "
+                 f"force error {_fmt(100 * e['overall'])} % overall; the fit report is `fit.md`).")
+    elif res.fit is not None:
         err = res.fit.get("relative_error_percent", {})
         L.append(f"Fitted to `{Path(st.material_data).name}` ({res.fit.get('n_points')} points; joint relative error "
                  f"{_fmt(err.get('joint'))} %; the fit report is `fit.md`).")

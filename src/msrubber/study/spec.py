@@ -281,6 +281,11 @@ class Study:
     text: str = ""
     description: str = ""
     lines: dict = field(default_factory=dict, repr=False, compare=False)
+    #: rig records to fit the material to (``[material] records``), records only predicted, and the
+    #: geometry that converts them (None: the vehicle's device)
+    material_records: tuple = ()
+    material_validate: tuple = ()
+    geometry: dict | None = None
 
     @property
     def builtin_quarter(self) -> bool:
@@ -302,13 +307,49 @@ class Study:
         return d
 
 
+def _paths(sec: _Section, name: str, base: Path) -> tuple:
+    """A list of file paths (relative to the study file), each an existing file."""
+    v = sec.raw(name)
+    if not isinstance(v, list) or not v:
+        sec.fail(name, v, "must be a list of one or more file paths (relative to the study file)")
+    out = []
+    for item in v:
+        if not isinstance(item, str) or not item.strip():
+            sec.fail(name, v, f"{item!r} is not a file path")
+        p = Path(item).expanduser()
+        p = p if p.is_absolute() else base / p
+        if not p.is_file():
+            sec.fail(name, v, f"{item!r}: no such file ({p})")
+        out.append(str(p))
+    return tuple(out)
+
+
+def _read_records(paths) -> None:
+    """Read rig records now, so that ``study check`` finds what ``study run`` would."""
+    from ..identification.records import read_record_csv
+
+    names = [Path(p).name for p in paths]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(f"two records are both named {dup[0]}; the results are keyed by file name")
+    for p in paths:
+        read_record_csv(p)
+
+
 def _material(sec: _Section, base: Path, seed: int):
-    has_params, has_data = sec.has("params"), sec.has("data")
-    if has_params and has_data:
-        sec.fail("data", sec.data["data"], "give either material.params or material.data, not both")
+    given = [k for k in ("params", "data", "records") if sec.has(k)]
+    if len(given) > 1:
+        sec.fail(given[1], sec.data[given[1]], "give one of material.params, material.data or material.records, not "
+                                               f"both material.{given[0]} and material.{given[1]}")
     data = sec.path_value("data", base)
+    records = _paths(sec, "records", base) if sec.has("records") else ()
+    validate = _paths(sec, "validate", base) if sec.has("validate") else ()
+    if validate and not records:
+        sec.fail("validate", sec.data["validate"], "material.validate needs material.records (the records to fit)")
+    if records:
+        _deep(sec, "records", list(records), lambda v: _read_records([*records, *validate]))
     params = None
-    if data is None:
+    if data is None and not records:
         params = sec.raw("params", DEFAULT_MAXWELL)
         if not isinstance(params, str) or not params.strip():
             sec.fail("params", params, f"must be a parameter-set name ({', '.join(available_parameter_sets())}) "
@@ -322,22 +363,45 @@ def _material(sec: _Section, base: Path, seed: int):
                 sec.fail("params", params, f"neither a parameter-set name ({', '.join(available_parameter_sets())}) "
                                            f"nor a file ({p})")
             params = str(p)
-    _deep(sec, "data" if data is not None else "params", data or params, _read_material)
+    if not records:
+        _deep(sec, "data" if data is not None else "params", data or params, _read_material)
+    geometry = None
+    if sec.has("geometry"):
+        g = sec.sub("geometry")
+        if not records:
+            g.fail(None, g.data, "material.geometry needs material.records (it converts the records to the material)")
+        geometry = {"layers": g.number("layers", 10, low=1, high=10_000, integer=True),
+                    "stacks": g.number("stacks", 2, low=1, high=10_000, integer=True),
+                    "layer_thickness": g.number("layer_thickness", 0.04, low=0.0, low_open=True, high=1.0, unit="m"),
+                    "layer_area": g.number("layer_area", 0.01, low=0.0, low_open=True, high=10.0, unit="m^2")}
+        if geometry["layers"] % geometry["stacks"]:
+            g.fail("stacks", geometry["stacks"], f"layers = {geometry['layers']} is not a multiple of it")
+        g.done()
     fit = sec.sub("fit")
-    if data is None and fit.data:
-        fit.fail(None, fit.data, "material.fit needs material.data (the rheometer data to fit)")
-    n = fit.raw("n_maxwell", 3)
-    if n != "auto" and (isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 5):
-        fit.fail("n_maxwell", n, "must be an integer in [1, 5] or \"auto\"")
-    opts = {"n_maxwell": n,
-            "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
-            "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True),
-            "weighting": fit.text("weighting", "absolute", ("absolute", "relative")),
-            "joint": fit.flag("joint", True),
-            "staging": fit.text("staging", "refit", ("refit", "paper"))}
+    if data is None and not records and fit.data:
+        fit.fail(None, fit.data, "material.fit needs material.data or material.records (what to fit)")
+    if records:
+        for k in ("weighting", "joint", "staging"):
+            if fit.has(k):
+                fit.fail(k, fit.data[k], "is an option of the rheometer fit (material.data), not of material.records")
+        n = fit.raw("n_maxwell", 2)
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 6:
+            fit.fail("n_maxwell", n, "must be an integer in [0, 6] for material.records")
+        opts = {"n_maxwell": n, "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
+                "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True)}
+    else:
+        n = fit.raw("n_maxwell", 3)
+        if n != "auto" and (isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 5):
+            fit.fail("n_maxwell", n, "must be an integer in [1, 5] or \"auto\"")
+        opts = {"n_maxwell": n,
+                "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
+                "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True),
+                "weighting": fit.text("weighting", "absolute", ("absolute", "relative")),
+                "joint": fit.flag("joint", True),
+                "staging": fit.text("staging", "refit", ("refit", "paper"))}
     fit.done()
     sec.done()
-    return params, data, opts
+    return params, data, opts, records, validate, geometry
 
 
 def _pair(sec: _Section, name: str, default, unit: str, low=None, high=None):
@@ -534,7 +598,7 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     description = st.text("description", "")
     st.done()
 
-    params, mdata, fit = _material(top.sub("material"), base, seed)
+    params, mdata, fit, records, validate, geometry = _material(top.sub("material"), base, seed)
 
     veh = top.sub("vehicle")
     if veh.has("type") and veh.has("file"):
@@ -583,7 +647,8 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
                  measure=control[4], hinf_seed=control[5], field_range_T=control[6], force_mode=control[7],
                  inverse_method=control[8], constants=control[9], actuator=actuator, dt=dt, roads=tuple(roads),
                  origin=origin, text=text,
-                 description=description, lines=lines)
+                 description=description, lines=lines, material_records=records, material_validate=validate,
+                 geometry=geometry)
 
 
 def load_study(path: str | Path) -> Study:
