@@ -46,6 +46,8 @@ U = "tests/unit/"
 I = "tests/integration/"
 F = "tests/fuzz/"
 VB = "tests/unit/test_vehicle_behaviour.py"
+CL = "data/c/msrubber_material.c"
+CT = U + "test_export_c.py"
 
 MUTATIONS = [
     # --- material model: field law, friction, Maxwell, Grünwald-Letnikov
@@ -81,10 +83,9 @@ MUTATIONS = [
              "            if B_prev < 0.0:\n                dist = -a", (U + "test_inverse.py", U + "test_behaviour.py")),
     Mutation("robust-nearest-root", "inverse/kernels.py", "            elif B_prev < a:\n                dist = a - B_prev",
              "            elif B_prev < a:\n                dist = 10.0 - a", (U + "test_inverse.py",)),
-    Mutation("exact-root-tolerance", "inverse/kernels.py", "return abs(gv) <= 1e-9 * max(1.0, abs(target))",
-             "return abs(gv) <= 1e-2 * max(1.0, abs(target))", (U + "test_inverse.py",)),
-    Mutation("brent-tolerance", "inverse/kernels.py", "tol1 = 2.0 * 2.2e-16 * abs(b) + 0.5 * tol",
-             "tol1 = 2.0 * 2.2e-16 * abs(b) + 5e4 * tol", (U + "test_inverse.py",)),
+    Mutation("exact-root-tolerance", "inverse/kernels.py", "ROOT_RTOL = 1e-9", "ROOT_RTOL = 1e-2", (U + "test_inverse.py",)),
+    Mutation("brent-tolerance", "inverse/kernels.py", "tol1 = 2.0 * BRENT_EPS * abs(b) + 0.5 * tol",
+             "tol1 = 2.0 * BRENT_EPS * abs(b) + 5e4 * tol", (U + "test_inverse.py",)),
     # --- simulation kernel: strategies, actuator, Eq. (37), Newmark
     Mutation("skyhook-switch", "simulation_kernel.py", "B = sp[1] if (vp0 + vp1) * qp1 > 0.0 else sp[2]",
              "B = sp[1] if (vp0 + vp1) * qp1 < 0.0 else sp[2]", (U + "test_behaviour.py",)),
@@ -388,6 +389,22 @@ MUTATIONS = [
     Mutation("rig-geometry-layers", "identification/rig_fit.py", "        return rec.motion * k if self.units == \"material\" else rec.motion / k",
              "        return rec.motion / k if self.units == \"material\" else rec.motion / k",
              (U + "test_rig_fit.py" + "::test_units_and_geometry",)),
+    # --- the C library (msrubber export c), held to the kernels by the differential test
+    Mutation("c-friction-numerator", CL, "    double num = tau_fmax - se * tau_fs;", "    double num = tau_fmax + se * tau_fs;",
+             (CT,)),
+    Mutation("c-field-law-delta", CL, "    *mu_e = (1.0 + p[6] * t2) * p[0];", "    *mu_e = (1.0 + p[5] * t2) * p[0];",
+             (CT,)),
+    Mutation("c-slip-cap", CL, "    } else if (tau_fs < -tau_fmax) {\n        tau_fs = -tau_fmax;",
+             "    } else if (tau_fs < -tau_fmax) {\n        tau_fs = -0.5 * tau_fmax;", (CT,)),
+    Mutation("c-maxwell-gain", CL, "c->gain[i] = exact ? m->G[i] * (-expm1(-r)) / r : m->G[i] * exp(-0.5 * r);",
+             "c->gain[i] = exact ? m->G[i] * (-expm1(-r)) / r : m->G[i] * exp(-r);", (CT,)),
+    Mutation("c-robust-nearest", CL, "            } else if (B_prev < a) {\n                dist = a - B_prev;",
+             "            } else if (B_prev < a) {\n                dist = 10.0 - a;", (CT,)),
+    Mutation("c-brent-swap", CL, "            fb = fc;\n            fc = fa;\n", "            fb = fc;\n", (CT,)),
+    Mutation("c-golden-kink", CL, "            if (gtol > tol && ms <= MSR_KINK_RTOL * (1.0 > at ? 1.0 : at)) {",
+             "            if (gtol > tol && ms <= 0.0) {", (CT,)),
+    Mutation("c-actuator-slew-dt", CL, "double lo = a->field - a->slew * a->dt, hi = a->field + a->slew * a->dt;",
+             "double lo = a->field - a->slew, hi = a->field + a->slew * a->dt;", (CT,)),
     Mutation("quarter-fd-tangent-ignored", "simulation.py", 'integ.tangent == "fd", bool(integ.paper_start)',
              'False, bool(integ.paper_start)', (VB + "::test_finite_difference_tangent_reaches_the_quarter_car",)),
     Mutation("noise-band", "signals.py", "band = (f >= f_low) & (f <= f_high) & (f > 0)", "band = (f <= f_high) & (f > 0)",

@@ -1322,6 +1322,58 @@ def fit_records_cmd(files, out, model, units, device_file, layers, stacks, layer
 
 
 @cli.group()
+def export():
+    """The device in your own tools: `export c` writes the material, its inverse model and the field
+    actuator as a dependency-free C99 library (guide: "Using the device in your own vehicle model")."""
+
+
+@export.command("c")
+@click.option("--params", "params", default=None, metavar="FILE.json|NAME",
+              help="Material parameters (Maxwell model): a JSON file or a built-in set name. Default: wang2021-round3.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), callback=_out_dir, required=True,
+              help="Folder for msrubber_material.h/.c, the generated msrubber_params.h and example_main.c.")
+@click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True, help="Time step of MSR_DT [s].")
+@click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
+              help="exact: exact for linear strain over a step; paper: Eq. (6) as printed.")
+@click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=0.0, show_default=True,
+              help="Actuator lag [s] (0: none).")
+@click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
+              help="Actuator slew limit [T/s] (0: none).")
+@click.option("--no-compile", is_flag=True, help="Write the sources only (no compiler needed; no code size).")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print {folder, files, n_maxwell, n_grid, method, state_bytes, code_bytes, "
+                   "worst_case_evaluations_per_step, worst_case_operations_per_step, compiler}.")
+@_inverse_model_options
+def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, no_compile, as_json, method, b_lower, b_upper,
+             tol, n_grid):
+    """Write the C99 library of the material, the inverse model and the actuator, with the parameters in a
+    generated header; compile it with the system C compiler (-std=c99 -Wall -Wextra -Werror -O2) and print
+    its sizes."""
+    from pathlib import Path
+
+    from .export.c_library import compile_library, find_c_compiler, write_c_library
+
+    material = _load_params(params, "maxwell")
+    opts = _inverse_options(b_lower, b_upper, tol, n_grid)
+    if not no_compile and find_c_compiler() is None:
+        raise click.UsageError("no C compiler found (set CC, or install gcc); give --no-compile to write the "
+                               "sources only")
+    origin = params or "wang2021-round3"
+    lib = write_c_library(material, Path(out_dir), origin=origin, dt=dt, exact=maxwell_update == "exact",
+                          method=method, inverse=opts, tau_b=tau_b, slew=slew_rate)
+    if not no_compile:
+        lib = compile_library(lib)
+    if as_json:
+        _emit_json(lib.to_dict())
+        return
+    click.echo(f"wrote {', '.join(Path(f).name for f in lib.files)} in {lib.folder}")
+    click.echo(f"state {lib.state_bytes} bytes; code {lib.code_bytes if lib.code_bytes is not None else '-'} bytes"
+               f"{' (' + lib.compiler + ')' if lib.compiler else ''}; worst case per step "
+               f"{lib.worst_evaluations} material evaluations, about {lib.worst_operations} floating-point operations "
+               f"({lib.method} inverse, {lib.n_grid}-point grid)")
+
+
+@cli.group()
 def study():
     """Studies: your material, vehicle, control and roads in one TOML file, run with caching.
 

@@ -37,6 +37,16 @@ TABLE_COLUMNS = ("B", "mu_e", "tau_fmax", "gamma_half", "width")
 PATH_ROWS = 64
 #: golden ratio minus one
 INVPHI = 0.6180339887498949
+#: a residual within this share of the target (at least of 1 Pa) is an exact match
+ROOT_RTOL = 1e-9
+#: Brent's machine epsilon and iteration cap
+BRENT_EPS = 2.2e-16
+BRENT_ITER = 100
+#: the golden-section search's tolerance, a share of the field range (at a bound of it; elsewhere)
+GOLDEN_BOUND_RTOL = 1e-3
+GOLDEN_RTOL = 1e-4
+#: a minimum of |g| within this share of the target is refined to the field tolerance (a kink of tau(B))
+KINK_RTOL = 1e-3
 #: a field table without rows: every evaluation computes its field-dependent parameters
 NO_TABLE = np.empty((0, 5))
 
@@ -123,7 +133,7 @@ REACH_RTOL = 1e-5
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _is_root(gv, target):
     """A residual at rounding level counts as an exact match (1e-9 of the target, at least 1e-9 Pa)."""
-    return abs(gv) <= 1e-9 * max(1.0, abs(target))
+    return abs(gv) <= ROOT_RTOL * max(1.0, abs(target))
 
 
 @njit(cache=True, nogil=True, borrowed=True, error_model="numpy")
@@ -180,14 +190,14 @@ def _brent(state, gamma, target, a, b, fa, fb, tol, p, ve):
     n = 0
     c, fc = a, fa
     d = e = b - a
-    for _ in range(100):
+    for _ in range(BRENT_ITER):
         if fb * fc > 0.0:
             c, fc = a, fa
             d = e = b - a
         if abs(fc) < abs(fb):
             a, b, c = b, c, b
             fa, fb, fc = fb, fc, fb
-        tol1 = 2.0 * 2.2e-16 * abs(b) + 0.5 * tol
+        tol1 = 2.0 * BRENT_EPS * abs(b) + 0.5 * tol
         xm = 0.5 * (c - b)
         if abs(xm) <= tol1 or fb == 0.0:
             return b, fb, n
@@ -327,7 +337,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, t
     g_ref = g_min
     B_ref = best_B
     at_bound = min_i == 0 or min_i == m - 1
-    gtol = max(tol, (1e-3 if at_bound else 1e-4) * (B_hi - B_lo))
+    gtol = max(tol, (GOLDEN_BOUND_RTOL if at_bound else GOLDEN_RTOL) * (B_hi - B_lo))
     # the rows of the field table that hold this search's points while it shrinks towards the bound; those
     # that it evaluates at its tolerance (unless it turns away from the bound) are evaluated first, in one pass
     row = -1
@@ -362,7 +372,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, t
             return root, target - groot, False, n + k
         if hi - lo <= gtol:
             # a minimum that nearly touches zero (a kink of tau(B)) is refined to the field tolerance
-            if gtol > tol and min(abs(s1), abs(s2)) <= 1e-3 * max(1.0, abs(target)):
+            if gtol > tol and min(abs(s1), abs(s2)) <= KINK_RTOL * max(1.0, abs(target)):
                 gtol = tol
             else:
                 break

@@ -1,0 +1,298 @@
+"""The MS-rubber material, its inverse model and the field actuator as a dependency-free C99 library.
+
+:func:`write_c_library` writes into a folder:
+
+* ``msrubber_material.h`` and ``msrubber_material.c``: the library (shipped with the package, in
+  ``msrubber/data/c``), written by hand after the compiled kernels of :mod:`msrubber.materials.kernels` and
+  :mod:`msrubber.inverse.kernels`; fixed-size state in structs, no heap, no globals, ``double`` only;
+* ``msrubber_params.h``: generated: the sizes (Maxwell elements, the robust method's grid), the solvers'
+  constants taken from :mod:`msrubber.inverse.kernels` (the one definition), and the parameters as
+  initialisers (``MSR_MATERIAL_INIT``, the time step, the field range, the actuator), with their
+  provenance (the parameter set, its source, a digest of its values, the package version);
+* ``example_main.c``: a 40-line program that steps the material and the inverse model along a strain
+  file, the C API's example.
+
+:func:`compile_library` compiles it with the system C compiler (``$CC``, else ``cc`` or ``gcc``) with
+``-std=c99 -Wall -Wextra -Werror -O2 -ffp-contract=off`` (no fused multiply-add, so that each operation is
+the Python kernels' own) and measures the code. A differential test holds the library to the Python
+kernels (tests/unit/test_export_c.py).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .. import __version__
+from .._io import atomic_write_text, ensure_dir
+from ..exceptions import InputError, OutputError
+from ..inverse import kernels as ik
+from ..inverse.solver import InverseOptions
+from ..materials.parameters import MSRubberParameters
+
+__all__ = ["CLibrary", "write_c_library", "compile_library", "find_c_compiler", "C_FLAGS", "LIBRARY_FILES"]
+
+#: the library's own sources (package data)
+LIBRARY_FILES = ("msrubber_material.h", "msrubber_material.c")
+#: the flags of every compilation (the issue's warnings as errors, and no contraction into FMA)
+C_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off")
+#: the friction and field law of one material evaluation, in floating-point operations (counted in
+#: msrubber_material.c: field law 1 tanh + 9, friction update and Eq. (2) about 25, elastic 2)
+_OPS_PER_EVALUATION = 37
+
+
+def find_c_compiler() -> str | None:
+    """``$CC`` if set, else ``cc`` or ``gcc`` on the PATH; None if there is none."""
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc) or (cc if Path(cc).is_file() else None)
+    return shutil.which("cc") or shutil.which("gcc")
+
+
+@dataclass(frozen=True)
+class CLibrary:
+    """A written library: its folder and files, and its sizes.
+
+    ``state_bytes``: ``sizeof(msr_state)``; ``worst_evaluations``: material evaluations of one inverse
+    solve at most (the bound of the method's loops); ``worst_operations``: the floating-point operations
+    that those evaluations and a step take, by the count of ``_OPS_PER_EVALUATION``; ``code_bytes``: the
+    machine code of the compiled object (``.text``), None before :func:`compile_library`.
+    """
+
+    folder: Path
+    files: tuple
+    sources: dict  # file name -> text (compiled from a temporary copy: inside a command's transaction the
+    #                files appear only when the command succeeds)
+    n_maxwell: int
+    n_grid: int
+    method: str
+    state_bytes: int
+    worst_evaluations: int
+    worst_operations: int
+    code_bytes: int | None = None
+    compiler: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"folder": str(self.folder), "files": [str(f) for f in self.files], "n_maxwell": self.n_maxwell,
+                "n_grid": self.n_grid, "method": self.method, "state_bytes": self.state_bytes,
+                "code_bytes": self.code_bytes, "worst_case_evaluations_per_step": self.worst_evaluations,
+                "worst_case_operations_per_step": self.worst_operations, "compiler": self.compiler}
+
+
+def _c(v: float) -> str:
+    """A double as a C literal that reads back to the same double."""
+    if not math.isfinite(v):
+        raise InputError(f"{v!r} is not a finite number; the C library takes finite parameters only")
+    r = repr(float(v))
+    return r if any(ch in r for ch in ".en") else r + ".0"
+
+
+def _worst_evaluations(method: str, n_grid: int, B_lo: float, B_hi: float, tol: float) -> int:
+    """The bound of the solvers' loops: bisection 2 + log2((B_hi - B_lo)/tol); robust: the local cell (2),
+    the grid, the golden-section search to tol (2 + its shrink steps from two grid cells) and Brent's cap."""
+    span = max(B_hi - B_lo, tol)
+    if method == "bisection":
+        return 2 + max(0, math.ceil(math.log2(span / tol)))
+    h = span / (max(n_grid, 2) - 1)
+    golden = 2 + max(0, math.ceil(math.log(tol / (2.0 * h)) / math.log(ik.INVPHI)))
+    return 2 + max(n_grid, 2) + golden + ik.BRENT_ITER
+
+
+def _params_header(params: MSRubberParameters, origin: str, *, dt: float, exact: bool, method: str,
+                   opts: InverseOptions, tau_b: float, slew: float) -> str:
+    n = len(params.G)
+    values = params.to_dict()
+    values.pop("calibration", None)
+    digest = hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:16]
+    p = [params.mu_e0, params.tau_fmax0, params.gamma_half0, params.B_s, params.delta1, params.delta2, params.delta3]
+    G = list(params.G) or [0.0]
+    eta = list(params.eta) or [1.0]
+    source = re.sub(r"[^\x20-\x7e]", "?", params.source or "no source given").replace("*/", "* /")
+    origin = re.sub(r"[^\x20-\x7e]", "?", origin).replace("*/", "* /")
+    return f"""/*
+ * Generated by msrubber {__version__} (msrubber export c): do not edit; export again instead.
+ * Parameters: {origin}
+ * Their source: {source}
+ * Digest of the parameter values (SHA-256 of their JSON, first 16 hex digits): {digest}
+ * Units: Pa, T, s; strain [-].
+ */
+#ifndef MSRUBBER_PARAMS_H
+#define MSRUBBER_PARAMS_H
+
+/* sizes */
+#define MSR_N_MAXWELL {n}
+#define MSR_N_GRID {max(opts.n_grid, 2)}
+
+/* the solvers' constants (msrubber.inverse.kernels) */
+#define MSR_INVPHI {_c(ik.INVPHI)}
+#define MSR_ROOT_RTOL {_c(ik.ROOT_RTOL)}
+#define MSR_REACH_RTOL {_c(ik.REACH_RTOL)}
+#define MSR_KINK_RTOL {_c(ik.KINK_RTOL)}
+#define MSR_GOLDEN_RTOL {_c(ik.GOLDEN_RTOL)}
+#define MSR_GOLDEN_BOUND_RTOL {_c(ik.GOLDEN_BOUND_RTOL)}
+#define MSR_BRENT_EPS {_c(ik.BRENT_EPS)}
+#define MSR_BRENT_ITER {int(ik.BRENT_ITER)}
+
+/* the material: msr_material m = MSR_MATERIAL_INIT; */
+#define MSR_MATERIAL_INIT {{ {{ {", ".join(_c(v) for v in p)} }}, {{ {", ".join(_c(v) for v in G)} }}, \\
+    {{ {", ".join(_c(v) for v in eta)} }} }}
+
+/* the run: time step [s], Maxwell update (1 exact, 0 the paper's Eq. (6)), inverse method (0 bisection,
+ * 1 robust), field range [T] and tolerance [T], actuator lag [s] and slew limit [T/s] (0: none) */
+#define MSR_DT {_c(dt)}
+#define MSR_EXACT {1 if exact else 0}
+#define MSR_METHOD {0 if method == "bisection" else 1}
+#define MSR_B_LOWER {_c(opts.B_lower)}
+#define MSR_B_UPPER {_c(opts.B_upper)}
+#define MSR_TOL {_c(opts.tol)}
+#define MSR_TAU_B {_c(tau_b)}
+#define MSR_SLEW {_c(slew)}
+
+#endif
+"""
+
+
+_EXAMPLE = """/* Steps the material and the inverse model along a strain file: one line per sample, "strain
+ * target_stress" (Pa). Prints the field that the inverse model chose, the applied field after the
+ * actuator and the stress. Build: cc -std=c99 -O2 -ffp-contract=off example_main.c msrubber_material.c -lm */
+#include <stdio.h>
+
+#include "msrubber_material.h"
+
+int main(int argc, char **argv)
+{
+    msr_material m = MSR_MATERIAL_INIT;
+    msr_coeffs c;
+    msr_state s, next;
+    msr_actuator act;
+    double gamma, target, B_prev = -1.0;
+    FILE *f = argc > 1 ? fopen(argv[1], "r") : stdin;
+    if (f == NULL) {
+        fprintf(stderr, "cannot open %s\\n", argv[1]);
+        return 2;
+    }
+    msr_maxwell_coefficients(&m, MSR_DT, MSR_EXACT, &c);
+    msr_state_init(&s, 0.0);
+    msr_actuator_init(&act, MSR_TAU_B, MSR_SLEW, MSR_DT, MSR_B_LOWER);
+    while (fscanf(f, "%lf %lf", &gamma, &target) == 2) {
+        msr_inverse_result r = msr_inverse(MSR_METHOD, &m, &c, &s, gamma, target, MSR_B_LOWER, MSR_B_UPPER,
+                                           MSR_TOL, B_prev);
+        double B = msr_actuator_step(&act, r.field);
+        double stress = msr_step(&m, &c, &s, gamma, B, &next, NULL);
+        printf("%.17g %.17g %.17g %d\\n", r.field, B, stress, r.saturated);
+        s = next;
+        B_prev = B;
+    }
+    if (f != stdin) {
+        fclose(f);
+    }
+    return 0;
+}
+"""
+
+
+def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt: float = 1e-3, exact: bool = True,
+                    method: str = "robust", inverse: InverseOptions | None = None, tau_b: float = 0.0,
+                    slew: float = 0.0) -> CLibrary:
+    """Write the C library for ``params`` into ``folder`` (see the module docstring).
+
+    Parameters
+    ----------
+    params : MSRubberParameters
+        A Maxwell parameter set (the fractional element has no C code).
+    origin : str
+        Where the parameters came from (a file or a set name), for the header's provenance.
+    dt : float
+        Time step of the generated ``MSR_DT`` [s].
+    exact : bool
+        The Maxwell update (``True``: exact for linear strain; ``False``: the paper's Eq. (6)).
+    method : {"robust", "bisection"}
+        The inverse model of ``MSR_METHOD``.
+    inverse : InverseOptions
+        Field range, tolerance and grid.
+    tau_b, slew : float
+        The actuator's lag [s] and slew limit [T/s] (0: none).
+    """
+    if not isinstance(params, MSRubberParameters):
+        raise InputError(f"params must be MSRubberParameters, got {type(params).__name__}")
+    if not params.G:
+        raise InputError("the C library needs a Maxwell parameter set (G1.., eta1..); a fractional set has no C code")
+    if method not in ("robust", "bisection"):
+        raise InputError(f"method = {method!r}; choose 'robust' or 'bisection'")
+    for name, v, low in (("dt", dt, 0.0), ("tau_b", tau_b, None), ("slew", slew, None)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 if low is not None else v >= 0)):
+            raise InputError(f"{name} = {v!r} must be a finite number {'> 0' if low is not None else '>= 0'}")
+    opts = inverse or InverseOptions()
+    out = ensure_dir(folder)
+    src = resources.files("msrubber").joinpath("data/c")
+    sources = {name: src.joinpath(name).read_text(encoding="utf-8") for name in LIBRARY_FILES}
+    sources["msrubber_params.h"] = _params_header(params, origin or params.source, dt=dt, exact=exact, method=method,
+                                                  opts=opts, tau_b=tau_b, slew=slew)
+    sources["example_main.c"] = _EXAMPLE
+    for name, text in sources.items():
+        atomic_write_text(out / name, text)
+    files = [out / name for name in sources]
+    worst = _worst_evaluations(method, opts.n_grid, opts.B_lower, opts.B_upper, opts.tol)
+    n = len(params.G)
+    return CLibrary(out, tuple(files), sources, n, max(opts.n_grid, 2), method, state_bytes=8 * (5 + n),
+                    worst_evaluations=worst, worst_operations=worst * _OPS_PER_EVALUATION + 2 * _OPS_PER_EVALUATION
+                    + 4 * n)
+
+
+def _text_bytes(obj: Path) -> int:
+    """The size of the ``.text`` sections of an ELF object (a minimal reader of the section headers),
+    else the object file's size."""
+    data = obj.read_bytes()
+    if data[:4] != b"\x7fELF" or data[4] != 2:  # not a 64-bit ELF object
+        return len(data)
+    import struct
+
+    little = data[5] == 1
+    e = "<" if little else ">"
+    shoff, = struct.unpack_from(e + "Q", data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from(e + "HHH", data, 0x3A)
+    def section(i):
+        return struct.unpack_from(e + "IIQQQQIIQQ", data, shoff + i * shentsize)
+    names_off = section(shstrndx)[4]
+    total = 0
+    for i in range(shnum):
+        name_idx, _, _, _, _, size, *_ = section(i)
+        end = data.index(b"\0", names_off + name_idx)
+        if data[names_off + name_idx:end].startswith(b".text"):
+            total += size
+    return total
+
+
+def compile_library(lib: CLibrary, compiler: str | None = None, extra_flags: tuple = ()) -> CLibrary:
+    """Compile the library's ``msrubber_material.c`` into an object with :data:`C_FLAGS` (a check that it
+    builds cleanly) and measure its machine code.
+
+    Raises
+    ------
+    OutputError
+        If no C compiler is found, or the compilation fails (its first line of output).
+    """
+    cc = compiler or find_c_compiler()
+    if cc is None:
+        raise OutputError("no C compiler found (set CC, or install gcc); the sources are not compiled")
+    with tempfile.TemporaryDirectory() as d:
+        for name, text in lib.sources.items():
+            (Path(d) / name).write_text(text, encoding="utf-8")
+        obj = Path(d) / "msrubber_material.o"
+        r = subprocess.run([cc, *C_FLAGS, *extra_flags, "-c", str(Path(d) / "msrubber_material.c"), "-o", str(obj)],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            first = (r.stderr or r.stdout).strip().splitlines()
+            raise OutputError(f"{cc} failed to compile the library: {first[0] if first else 'no message'}")
+        size = _text_bytes(obj)
+    return CLibrary(lib.folder, lib.files, lib.sources, lib.n_maxwell, lib.n_grid, lib.method, lib.state_bytes,
+                    lib.worst_evaluations, lib.worst_operations, code_bytes=size, compiler=cc)
