@@ -66,8 +66,10 @@ class Lib:
                                P(self.State), P(ctypes.c_double)]
         d.msr_maxwell_coefficients.argtypes = [P(self.Material), ctypes.c_double, ctypes.c_int, P(self.Coeffs)]
         d.msr_inverse.restype = self.Result
-        d.msr_inverse.argtypes = [ctypes.c_int, P(self.Material), P(self.Coeffs), P(self.State), ctypes.c_double,
-                                  ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double]
+        d.msr_inverse.argtypes = [ctypes.c_int, P(self.Material), P(self.Coeffs), ctypes.c_void_p, P(self.State),
+                                  ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                                  ctypes.c_double]
+        d.msr_grid_table_init.argtypes = [ctypes.c_void_p, P(self.Material), ctypes.c_double, ctypes.c_double]
         d.msr_actuator_init.argtypes = [P(self.Actuator), ctypes.c_double, ctypes.c_double, ctypes.c_double,
                                         ctypes.c_double]
         d.msr_actuator_step.restype = ctypes.c_double
@@ -164,6 +166,9 @@ def test_the_c_inverse_model_equals_the_kernel(lib, data, method, tol, B_hi):
     m, c = lib.material(params), lib.Coeffs()
     lib.dll.msr_maxwell_coefficients(m, 1e-3, 1, c)
     work = np.empty(ik.work_size(N_GRID))
+    table, other = ctypes.create_string_buffer(16 + 24 * N_GRID), ctypes.create_string_buffer(16 + 24 * N_GRID)
+    lib.dll.msr_grid_table_init(table, m, 0.0, B_hi)
+    lib.dll.msr_grid_table_init(other, m, 0.1, B_hi)
     state = np.zeros(5 + lib.n)
     B_prev = -1.0
     for g, B in zip(gammas, Bs):
@@ -171,10 +176,14 @@ def test_the_c_inverse_model_equals_the_kernel(lib, data, method, tol, B_hi):
         target, _ = mk.step_coeffs_into(state, g, B * data.draw(st.sampled_from([0.5, 1.0, 1.5])), p, decay, gain, trial)
         target += data.draw(st.sampled_from([0.0, 1.0, -50.0]))
         ref = ik.solve_into(method, state, g, target, 0.0, B_hi, tol, N_GRID, B_prev, p, decay, gain, ik.NO_TABLE, work)
-        r = lib.dll.msr_inverse(method, m, c, lib.state(state), g, target, 0.0, B_hi, tol, B_prev)
+        r = lib.dll.msr_inverse(method, m, c, None, lib.state(state), g, target, 0.0, B_hi, tol, B_prev)
         assert r.field == pytest.approx(ref[0], rel=1e-12, abs=1e-15)
         assert r.stress == pytest.approx(ref[1], rel=1e-12, abs=1e-9)
         assert bool(r.saturated) == bool(ref[2]) and r.evaluations == ref[3]
+        # with the grid's field law tabulated once: the same numbers (the other range's table is not used)
+        rt = lib.dll.msr_inverse(method, m, c, table if data.draw(st.booleans()) else other, lib.state(state), g, target,
+                                 0.0, B_hi, tol, B_prev)
+        assert (rt.field, rt.stress, rt.saturated, rt.evaluations) == (r.field, r.stress, r.saturated, r.evaluations)
         out = np.empty_like(state)
         mk.step_coeffs_into(state, g, ref[0], p, decay, gain, out)
         state = out

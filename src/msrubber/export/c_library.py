@@ -9,7 +9,7 @@
   constants taken from :mod:`msrubber.inverse.kernels` (the one definition), and the parameters as
   initialisers (``MSR_MATERIAL_INIT``, the time step, the field range, the actuator), with their
   provenance (the parameter set, its source, a digest of its values, the package version);
-* ``example_main.c``: a 40-line program that steps the material and the inverse model along a strain
+* ``example_main.c``: a 45-line program that steps the material and the inverse model along a strain
   file, the C API's example.
 
 :func:`compile_library` compiles it with the system C compiler (``$CC``, else ``cc`` or ``gcc``) with
@@ -174,6 +174,7 @@ int main(int argc, char **argv)
     msr_coeffs c;
     msr_state s, next;
     msr_actuator act;
+    msr_grid_table table;
     double gamma, target, B_prev = -1.0;
     FILE *f = argc > 1 ? fopen(argv[1], "r") : stdin;
     if (f == NULL) {
@@ -181,11 +182,12 @@ int main(int argc, char **argv)
         return 2;
     }
     msr_maxwell_coefficients(&m, MSR_DT, MSR_EXACT, &c);
+    msr_grid_table_init(&table, &m, MSR_B_LOWER, MSR_B_UPPER);
     msr_state_init(&s, 0.0);
     msr_actuator_init(&act, MSR_TAU_B, MSR_SLEW, MSR_DT, MSR_B_LOWER);
     while (fscanf(f, "%lf %lf", &gamma, &target) == 2) {
-        msr_inverse_result r = msr_inverse(MSR_METHOD, &m, &c, &s, gamma, target, MSR_B_LOWER, MSR_B_UPPER,
-                                           MSR_TOL, B_prev);
+        msr_inverse_result r = msr_inverse(MSR_METHOD, &m, &c, &table, &s, gamma, target, MSR_B_LOWER,
+                                           MSR_B_UPPER, MSR_TOL, B_prev);
         double B = msr_actuator_step(&act, r.field);
         double stress = msr_step(&m, &c, &s, gamma, B, &next, NULL);
         printf("%.17g %.17g %.17g %d\\n", r.field, B, stress, r.saturated);

@@ -164,6 +164,16 @@ static double msr_g(const msr_material *m, const msr_state *s, double gamma, dou
     return target - ve - msr_friction_elastic_stress(s, gamma, mu_e, tau_fmax, gamma_half);
 }
 
+/* g at grid point i of [B_lo, B_hi]: from the table when it is of that range (inverse.kernels._params) */
+static double msr_g_grid(const msr_material *m, const msr_grid_table *t, const msr_state *s, double gamma,
+                         double target, double ve, double B, int i, double B_lo, double B_hi)
+{
+    if (t != NULL && t->B_lo == B_lo && t->B_hi == B_hi && i >= 0 && i < MSR_N_GRID) {
+        return target - ve - msr_friction_elastic_stress(s, gamma, t->mu_e[i], t->tau_fmax[i], t->gamma_half[i]);
+    }
+    return msr_g(m, s, gamma, target, ve, B);
+}
+
 /* inverse.kernels._is_root */
 static int msr_is_root(double gv, double target)
 {
@@ -182,11 +192,11 @@ static msr_inverse_result msr_result(double B, double stress, int saturated, int
 }
 
 /* inverse.kernels.bisection_field */
-static msr_inverse_result msr_bisection(const msr_material *m, const msr_state *s, double gamma, double target,
-                                        double B_lo, double B_hi, double tol, double ve)
+static msr_inverse_result msr_bisection(const msr_material *m, const msr_grid_table *t, const msr_state *s,
+                                        double gamma, double target, double B_lo, double B_hi, double tol, double ve)
 {
-    double g_lo = msr_g(m, s, gamma, target, ve, B_lo);
-    double g_hi = msr_g(m, s, gamma, target, ve, B_hi);
+    double g_lo = msr_g_grid(m, t, s, gamma, target, ve, B_lo, 0, B_lo, B_hi);
+    double g_hi = msr_g_grid(m, t, s, gamma, target, ve, B_hi, MSR_N_GRID - 1, B_lo, B_hi);
     double lo = B_lo, hi = B_hi;
     int n = 2;
     if (msr_is_root(g_lo, target)) {
@@ -301,8 +311,9 @@ static double msr_grid(double B_lo, double B_hi, double h, int i, int m)
 }
 
 /* inverse.kernels.robust_field (without a field table: the same fields and numbers) */
-static msr_inverse_result msr_robust(const msr_material *m, const msr_state *s, double gamma, double target,
-                                     double B_lo, double B_hi, double tol, double B_prev, double ve)
+static msr_inverse_result msr_robust(const msr_material *m, const msr_grid_table *t, const msr_state *s,
+                                     double gamma, double target, double B_lo, double B_hi, double tol, double B_prev,
+                                     double ve)
 {
     const int mg = MSR_N_GRID;
     double work[MSR_N_GRID];
@@ -317,8 +328,8 @@ static msr_inverse_result msr_robust(const msr_material *m, const msr_state *s, 
         a = B_lo + c * h;
         if (B_prev > a || c == 0) {
             double b = c + 1 < mg - 1 ? B_lo + (c + 1) * h : B_hi;
-            ga = msr_g(m, s, gamma, target, ve, a);
-            gb = msr_g(m, s, gamma, target, ve, b);
+            ga = msr_g_grid(m, t, s, gamma, target, ve, a, c, B_lo, B_hi);
+            gb = msr_g_grid(m, t, s, gamma, target, ve, b, c + 1, B_lo, B_hi);
             n_local = 2;
             if (ga * gb < 0.0 && !msr_is_root(ga, target) && !msr_is_root(gb, target)) {
                 root = msr_brent(m, s, gamma, target, a, b, ga, gb, tol, ve, &groot, &k);
@@ -334,7 +345,7 @@ static msr_inverse_result msr_robust(const msr_material *m, const msr_state *s, 
         } else if (i == c + 1) {
             work[i] = gb;
         } else {
-            work[i] = msr_g(m, s, gamma, target, ve, msr_grid(B_lo, B_hi, h, i, mg));
+            work[i] = msr_g_grid(m, t, s, gamma, target, ve, msr_grid(B_lo, B_hi, h, i, mg), i, B_lo, B_hi);
         }
     }
     n = mg + n_local - (c >= 0 ? 2 : 0);
@@ -456,15 +467,29 @@ static msr_inverse_result msr_robust(const msr_material *m, const msr_state *s, 
     }
 }
 
+/* inverse.kernels.field_table, the grid rows */
+void msr_grid_table_init(msr_grid_table *t, const msr_material *m, double B_lo, double B_hi)
+{
+    const int mg = MSR_N_GRID;
+    double h = (B_hi - B_lo) / (mg - 1);
+    int i;
+    t->B_lo = B_lo;
+    t->B_hi = B_hi;
+    for (i = 0; i < mg; i++) {
+        msr_field_dependent(m->p, msr_grid(B_lo, B_hi, h, i, mg), &t->mu_e[i], &t->tau_fmax[i], &t->gamma_half[i]);
+    }
+}
+
 /* inverse.kernels.solve_into */
-msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coeffs *c, const msr_state *s,
-                               double gamma, double target, double B_lo, double B_hi, double tol, double B_prev)
+msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coeffs *c, const msr_grid_table *table,
+                               const msr_state *s, double gamma, double target, double B_lo, double B_hi, double tol,
+                               double B_prev)
 {
     double ve = msr_maxwell_stress(c, s, gamma);
     if (method == 0) {
-        return msr_bisection(m, s, gamma, target, B_lo, B_hi, tol, ve);
+        return msr_bisection(m, table, s, gamma, target, B_lo, B_hi, tol, ve);
     }
-    return msr_robust(m, s, gamma, target, B_lo, B_hi, tol, B_prev, ve);
+    return msr_robust(m, table, s, gamma, target, B_lo, B_hi, tol, B_prev, ve);
 }
 
 /* --------------------------------------------------------------------------- the field actuator */

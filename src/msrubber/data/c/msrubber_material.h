@@ -58,6 +58,17 @@ typedef struct {
     int evaluations;   /* material evaluations */
 } msr_inverse_result;
 
+/* The field law at the robust method's grid of a field range (and its two ends, the bisection's first
+ * evaluations), computed once by msr_grid_table_init: a solve then skips the tanh there, with the same
+ * numbers. */
+typedef struct {
+    double B_lo;
+    double B_hi;
+    double mu_e[MSR_N_GRID];
+    double tau_fmax[MSR_N_GRID];
+    double gamma_half[MSR_N_GRID];
+} msr_grid_table;
+
 /* Field actuator: first-order lag tau_b [s] (0: none) and slew limit [T/s] (0: none). */
 typedef struct {
     double tau_b;
@@ -82,12 +93,17 @@ void msr_state_init(msr_state *s, double gamma0);
 double msr_step(const msr_material *m, const msr_coeffs *c, const msr_state *s, double gamma, double B,
                 msr_state *out, double *tangent);
 
+/* The field law at the grid of [B_lo, B_hi] [T]. */
+void msr_grid_table_init(msr_grid_table *t, const msr_material *m, double B_lo, double B_hi);
+
 /* The inverse model: the field in [B_lo, B_hi] whose stress at strain gamma (a trial step from s, which
  * is not modified) is target [Pa]. method 0: the paper's bisection, Eqs. (12)-(18); 1: the robust method
  * (every sign change on a grid of MSR_N_GRID fields, Brent on the bracket nearest B_prev; B_prev < 0: no
- * preference). tol [T]. */
-msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coeffs *c, const msr_state *s,
-                               double gamma, double target, double B_lo, double B_hi, double tol, double B_prev);
+ * preference). tol [T]. table: msr_grid_table_init of the same material and range, or NULL (the same
+ * result, computed in full). */
+msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coeffs *c, const msr_grid_table *table,
+                               const msr_state *s, double gamma, double target, double B_lo, double B_hi, double tol,
+                               double B_prev);
 
 /* The actuator at rest at field B0 for steps of dt [s]. */
 void msr_actuator_init(msr_actuator *a, double tau_b, double slew, double dt, double B0);
