@@ -256,3 +256,19 @@ def test_export_c_command(tmp_path, monkeypatch):
     assert not (tmp_path / "lib2").exists()
     code, out, err = invoke(["export", "c", "--out", "lib3", "--no-compile", "--params", "wang2021-round1"], tmp_path)
     assert code == 2 and "Maxwell" in err and not (tmp_path / "lib3").exists()
+
+
+def test_the_guide_s_c_example_compiles_and_runs(tmp_path):
+    """The C API example of docs/guide/export.md, as printed, against an exported library."""
+    import re
+    from pathlib import Path
+
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "guide" / "export.md").read_text()
+    code = re.search(r"```c\n(.*?)```", guide, re.S).group(1)
+    write_c_library(WANG, tmp_path)
+    (tmp_path / "guide.c").write_text(code)
+    exe = tmp_path / "guide"
+    r = subprocess.run([CC, *C_FLAGS, str(tmp_path / "guide.c"), str(tmp_path / "msrubber_material.c"), "-o", str(exe),
+                        "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(exe)], capture_output=True).returncode == 0

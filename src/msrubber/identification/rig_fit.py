@@ -184,7 +184,10 @@ def _msrubber_force(values: dict, n_maxwell: int, inp: _Input, tau_b: float) -> 
     return out
 
 
-def _bouc_wen_force(values: dict, inp: _Input, tau_b: float, max_substep: float) -> np.ndarray:
+def _bouc_wen_force(values: dict, inp: _Input, tau_b: float, max_substep: float, failures: dict | None = None
+                    ) -> np.ndarray:
+    """The Bouc-Wen force over a record; ``failures`` (if given) gets the record's count of steps whose
+    substeps did not converge even when split (docs/interpretations.md D2)."""
     p = np.array([values[k] for k in bw.PARAM_NAMES])
     u = _lagged(inp.v, inp.dt, tau_b)
     state0 = np.array([inp.x[0], inp.xd[0], 0.0, inp.x[0]])
@@ -193,6 +196,8 @@ def _bouc_wen_force(values: dict, inp: _Input, tau_b: float, max_substep: float)
     out[0] = c1 * c0 * inp.xd[0] / (c0 + c1) + p[7] * inp.x[0] + p[8]
     out[1:], _, bad = bw.simulate_path(inp.x[1:], inp.xd[1:], u[1:], inp.dt, bw.substeps_for(inp.dt, max_substep),
                                        p, state0)
+    if bad and failures is not None:
+        failures[inp.name] = int(bad)
     return out
 
 
@@ -360,6 +365,7 @@ class _Problem:
         self.scale = [1.0 / (math.sqrt(np.mean(i.measured**2)) * math.sqrt(i.measured.size)) for i in inputs]
         self.pool = ThreadPoolExecutor(workers) if workers > 1 and len(inputs) > 1 else None
         self.evaluations = 0
+        self.failures = None  # a dict while the final forces are computed
 
     def values(self, x) -> dict:
         v = dict(self.fixed)
@@ -372,7 +378,7 @@ class _Problem:
     def _one(self, values, tau_b, inp):
         if self.model == "msrubber":
             return _msrubber_force(values, self.n_maxwell, inp, tau_b)
-        return _bouc_wen_force(values, inp, tau_b, self.max_substep)
+        return _bouc_wen_force(values, inp, tau_b, self.max_substep, self.failures)
 
     def forces(self, x, inputs=None) -> list:
         v = self.values(x)
@@ -597,8 +603,12 @@ def fit_records(
             raise SolverError(f"least squares failed from every start (free parameters: {', '.join(free)})")
         se, ci, _, _, warn = _uncertainty(prob, best.x, free, _from_x, _dv_dx, jacobian=best.jac)
         values = prob.values(best.x)
+        prob.failures = {}
         fitted_forces = prob.forces(best.x)
         check_forces = prob.forces(best.x, checks) if checks else []
+        for name, count in prob.failures.items():
+            warn.append(f"{name}: the Bouc-Wen integration did not converge in {count} steps even with split "
+                        "substeps; give a smaller max_substep")
     finally:
         prob.close()
     for j, n in enumerate(free):
