@@ -1328,8 +1328,6 @@ def export():
 
 
 @export.command("c")
-@click.option("--params", "params", default=None, metavar="FILE.json|NAME",
-              help="Material parameters (Maxwell model): a JSON file or a built-in set name. Default: wang2021-round3.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), callback=_out_dir, required=True,
               help="Folder for msrubber_material.h/.c, the generated msrubber_params.h and example_main.c.")
 @click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True, help="Time step of MSR_DT [s].")
