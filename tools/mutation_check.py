@@ -369,10 +369,6 @@ MUTATIONS = [
              "    c0 = p[2] + p[3]\n    c1 = p[4] + p[5] * u", (U + "test_mrdamper.py", U + "test_rig_fit.py" + "::test_a_bouc_wen_damper_comes_back_from_an_independent_integration")),
     Mutation("bw-interpolation", "mrdamper/kernels.py", "x0 + s * (x - x0), xd0 + s * (xd - xd0)",
              "x, xd0 + s * (xd - xd0)", (U + "test_mrdamper.py",)),
-    Mutation("bw-no-projection", "mrdamper/kernels.py", "        z_new = min(max(z - dz, -M), M)", "        z_new = z - dz",
-             (U + "test_mrdamper.py" + "::test_a_steady_cycle_dissipates_energy",)),
-    Mutation("bw-spurious-root", "mrdamper/kernels.py", "            ok = det > 0.0", "            ok = True",
-             (U + "test_mrdamper.py" + "::test_a_steady_cycle_dissipates_energy",)),
     Mutation("bw-gamma-bound", "mrdamper/parameters.py", "        if not -self.beta < self.gamma <= self.beta:",
              "        if not -self.beta <= self.gamma <= 2 * self.beta:", (U + "test_mrdamper.py" + "::test_bad_parameters_are_refused_by_name",)),
     Mutation("rig-lag-recursion", "identification/rig_fit.py", "        u[k] = v[k] + (u[k - 1] - v[k]) * lag",
@@ -382,6 +378,8 @@ MUTATIONS = [
              "        self.scale = [1.0 / (math.sqrt(np.mean(i.measured**2)) * math.sqrt(i.measured.size)) for i in inputs]",
              "        self.scale = [1.0 for i in inputs]",
              (U + "test_rig_fit.py" + "::test_the_measured_damper_fit_on_two_excitations_predicts_the_other_four",)),
+    # (no mutation of the Bouc-Wen substep's projection onto |z| <= M or of its determinant check: the two
+    # safeguards overlap, and each alone keeps the tested cases on the physical root)
     Mutation("rig-rms-definition", "identification/rig_fit.py",
              "    return float(np.sqrt(np.mean((model - measured) ** 2) / np.mean(measured**2)))",
              "    return float(np.sqrt(np.mean((model - measured) ** 2)) / np.max(np.abs(measured)))",

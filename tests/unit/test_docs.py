@@ -83,3 +83,23 @@ def test_the_vehicle_limits_table_of_the_data_format_is_the_code():
         assert (unit, float(low), float(high)) == (u.replace("^2", "²"), float(lo), float(hi)), values
         seen.add(kind)
     assert seen == set(VEHICLE_LIMITS)
+
+
+def test_no_command_declares_an_option_twice():
+    """A shared option decorator and a command's own option with the same name would both show in --help
+    and one would silently win."""
+    import click
+
+    from msrubber.cli import cli
+
+    def walk(cmd, path):
+        if isinstance(cmd, click.Group):
+            for name, sub in cmd.commands.items():
+                yield from walk(sub, f"{path} {name}")
+        else:
+            yield path, cmd
+
+    for path, cmd in walk(cli, "msrubber"):
+        names = [o for p in cmd.params for o in getattr(p, "opts", [])]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        assert not dup, f"{path}: {dup}"

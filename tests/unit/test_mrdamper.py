@@ -17,7 +17,7 @@ from msrubber.mrdamper import kernels as K
 from msrubber.parameter_sets import spencer1997
 
 #: an MR damper of the size of the measured one (N, m; per ampere)
-P = dict(alpha_a=6000.0, alpha_b=60000.0, c0a=1500.0, c0b=7000.0, c1a=11000.0, c1b=80000.0, k0=50.0, k1=1000.0,
+P = dict(alpha_a=6000.0, alpha_b=60000.0, c0a=1500.0, c0b=7000.0, c1a=11000.0, c1b=80000.0, k0=4690.0, k1=1000.0,
          f0=1.2, gamma=1.0e5, beta=1.2e5, A=301.0, n=2.0)
 
 

@@ -135,6 +135,12 @@ def test_the_measured_damper_fit_on_two_excitations_predicts_the_other_four():
                                                                                    rel=1e-12)
 
 
+def test_the_relative_rms_error_is_rms_of_the_error_over_rms_of_the_measurement():
+    assert relative_rms_error(np.array([1.0, -1.0, 1.0, -1.0]), np.zeros(4)) == 1.0
+    assert relative_rms_error(np.array([2.0, 0.0]), np.array([1.0, 1.0])) == pytest.approx(math.sqrt(1.0 / 2.0), rel=1e-15)
+    assert relative_rms_error(np.array([3.0, -4.0]), np.array([3.0, -4.0])) == 0.0
+
+
 def test_units_and_geometry():
     rec = import_utfsm(RAW / "2mm5Hz1A.txt")
     with pytest.raises(DataError, match="give the device geometry"):
