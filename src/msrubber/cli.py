@@ -459,6 +459,9 @@ PAPER_HINF_K = wang2021.HINF_K  # Wang et al. (2021), Sec. 3.2, for alpha = 4, b
                    "TB01ID), auto (gebal unless it inflates the system matrix, then system), both (auto, plus "
                    "every start also run in the other coordinates, the best of those carried on; about 60 % more "
                    "evaluations).")
+@click.option("--workers", type=click.IntRange(1, 1024), default=1, show_default=True,
+              help="Processes that run the nonsmooth stage's starts in parallel; the answer is the same for any "
+                   "number.")
 @click.option("--json", "as_json", is_flag=True,
               help="Print one JSON object: gamma (the largest over the plants), gammas (one per plant), K, "
                    "full_order_gamma, stable, lmi_gamma, iterations, structure, ... (and measured, paper_K_norm for "
@@ -469,7 +472,7 @@ PAPER_HINF_K = wang2021.HINF_K  # Wang et al. (2021), Sec. 3.2, for alpha = 4, b
 @click.option("--csv", "csv_out", type=click.Path(dir_okay=False), callback=_out_file, default=None,
               help="Write the frequency responses as CSV (frequency_Hz and one column per output and loop).")
 def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_refine, seed, max_gain_norm, solver, balance,
-         as_json, plot, csv_out):
+         workers, as_json, plot, csv_out):
     """H-infinity static output feedback u = K y, by LMI coordinate descent plus nonsmooth refinement.
 
     The reported gamma is always the exact closed-loop H-infinity norm of the returned K (computed
@@ -498,7 +501,7 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
     structure = None if structure_file is None else load_structure(structure_file, (nu, ny))
     design = synthesize_sof_hinf(plant if quarter_car else plants, K0=None if k0 is None else np.array(k0),
                                  structure=structure, max_iter=max_iter, refine=not no_refine, seed=seed,
-                                 solver=solver, max_gain_norm=max_gain_norm, balance=balance)
+                                 solver=solver, max_gain_norm=max_gain_norm, balance=balance, workers=workers)
     if quarter_car:
         extra["measured"] = list(names)
         extra["alpha"], extra["beta"] = alpha, beta

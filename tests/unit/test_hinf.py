@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from msrubber import DimensionError, InfeasibleError
+from msrubber import DimensionError, InfeasibleError, InputError
 from msrubber.control import LTIPlant, closed_loop_hinf_norm, closed_loop_matrices, synthesize_sof_hinf
 from msrubber.vehicle import hinf_plant_matrices
 
@@ -470,3 +470,16 @@ def test_integrator_at_minus_1e_17_is_not_taken_as_stable():
     d = synthesize_sof_hinf(plant, max_iter=3)
     assert d.stable and np.isfinite(d.gamma) and d.spectral_abscissa < -1e-6
     assert d.gamma == pytest.approx(closed_loop_hinf_norm(plant, d.K).norm, rel=1e-9)
+
+
+@pytest.mark.parametrize("balance", ["auto", "both"])
+def test_the_answer_does_not_depend_on_the_number_of_workers(compleib, balance):
+    """hinf --workers: the nonsmooth stage's starts in two processes give the same gain, value and
+    evaluation count as in one (every run has its own budget and objective)."""
+    plant = LTIPlant.from_dict(compleib["AC4"])
+    one = synthesize_sof_hinf(plant, seed=3, lower_bound=False, balance=balance, max_evals=600)
+    two = synthesize_sof_hinf(plant, seed=3, lower_bound=False, balance=balance, max_evals=600, workers=2)
+    np.testing.assert_array_equal(one.K, two.K)
+    assert one.gamma == two.gamma and one.evaluations == two.evaluations and one.starts == two.starts
+    with pytest.raises(InputError, match="workers"):
+        synthesize_sof_hinf(plant, workers=0)

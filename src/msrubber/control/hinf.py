@@ -968,7 +968,30 @@ def _sqp(f: _Objective, x0, max_evals: int) -> tuple[float, np.ndarray]:
     return (fs, xs) if fs < fb else (fb, xb)
 
 
-def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_gain_norm, alt: _Scaled | None = None):
+def _short_run(task):
+    """A start's short BFGS run, in its own objective: ``(value, x, evaluations)``. Every budget counts its
+    own evaluations, so a run gives the same answer in any process (the stage's ``workers``)."""
+    coords, max_gain_norm, x0, max_evals = task
+    f = _Objective(coords, max_gain_norm)
+    x, fx = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=max_evals)
+    return fx, x, f.evaluations
+
+
+def _long_run(task):
+    """A chosen start's continuation: BFGS on a third of the budget, then the minimax step."""
+    coords, max_gain_norm, x0, max_evals = task
+    f = _Objective(coords, max_gain_norm)
+    x1, _ = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=max_evals // 3)
+    fx, x = _sqp(f, x1, max_evals)
+    return fx, x, f.evaluations
+
+
+def _map(fn, tasks, pool):
+    return list(pool.map(fn, tasks)) if pool is not None and len(tasks) > 1 else [fn(t) for t in tasks]
+
+
+def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_gain_norm, alt: _Scaled | None = None,
+               pool=None):
     """BFGS from every start; the best two further by BFGS and then the minimax step; then cycles of
     gradient sampling and the minimax step from the best; returns candidates (value, K, refined) in plant
     units, the number of exact-norm evaluations and of starts.
@@ -997,25 +1020,27 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
     # and ends at 7).
     short = max(200, max_evals // 10)
     objectives = [f] if fa is None else [f, fa]
-    first = []
-    for x0 in starts:
-        x, fx = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=short)
-        if math.isfinite(fx):
-            first.append((fx, x, 0))
+    coords = [sc] if alt is None else [sc, alt]
+    # the short runs (and below the continuations) are independent: in ``pool``'s processes when given,
+    # each in its own objective, so the answer does not depend on the number of workers
+    tasks = [(sc, max_gain_norm, x0, short) for x0 in starts]
     if fa is not None:  # the same gains in the other coordinates
-        for x0 in starts:
-            xa0 = alt.free(alt.to_scaled(sc.from_scaled(sc.expand(x0))))
-            x, fx = _bfgs_weak_wolfe(fa, xa0, max_iter=100_000, max_evals=short)
-            if math.isfinite(fx):
-                first.append((fx, x, 1))
+        tasks += [(alt, max_gain_norm, alt.free(alt.to_scaled(sc.from_scaled(sc.expand(x0)))), short) for x0 in starts]
+    spent = 0
+    first = []
+    for k, (fx, x, ev) in enumerate(_map(_short_run, tasks, pool)):
+        spent += ev
+        if math.isfinite(fx):
+            first.append((fx, x, 0 if k < len(starts) else 1))
     first.sort(key=lambda c: c[0])
     results = list(first)
     chosen = [c for c in first if c[2] == 0][:2] + [c for c in first if c[2] == 1][:1]
-    for fx0, x0, j in chosen:
-        # BFGS first (robust far from a solution, and along stability boundaries), then the minimax
-        # step, which converges where BFGS crawls across the kinks of several active peaks
-        x1, _ = _bfgs_weak_wolfe(objectives[j], x0, max_iter=100_000, max_evals=max_evals // 3)
-        results.append((*_sqp(objectives[j], x1, max_evals), j))
+    # BFGS first (robust far from a solution, and along stability boundaries), then the minimax step,
+    # which converges where BFGS crawls across the kinks of several active peaks
+    for (fx, x, ev), (_, _, j) in zip(_map(_long_run, [(coords[j], max_gain_norm, x0, max_evals)
+                                                       for _, x0, j in chosen], pool), chosen):
+        spent += ev
+        results.append((fx, x, j))
     if results:
         # polish the best point: gradient sampling moves off a kink that the peak model does not capture
         # (a multiple singular value, a peak the grid missed), then the minimax step again; repeated
@@ -1032,9 +1057,8 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
             if not fx < before * (1 - 1e-5):
                 break
         results.append((fx, x, j))  # each step returns the best point it saw: fx never exceeds the start's
-    coords = [sc] if alt is None else [sc, alt]
     out = [(fx, coords[j].from_scaled(coords[j].expand(x)), True) for fx, x, j in results]
-    return out, sum(o.evaluations for o in objectives), len(starts) * len(objectives)
+    return out, spent + sum(o.evaluations for o in objectives), len(starts) * len(objectives)
 
 
 def _norm_or_inf(plant: LTIPlant, K, method: str = "auto", check: str = "fast") -> ClosedLoopNorm:
@@ -1170,6 +1194,7 @@ def synthesize_sof_hinf(
     lower_bound: bool = True,
     progress=None,
     balance: str = "auto",
+    workers: int = 1,
 ) -> HinfDesign:
     """Static output feedback ``u = K y`` that minimises the closed-loop H-infinity norm ``w -> z``.
 
@@ -1237,6 +1262,9 @@ def synthesize_sof_hinf(
         A, COMPleib TF1-3), then ``system``; ``both`` is ``auto`` plus every start's short BFGS run in the
         other coordinates as well, the best of those continuing beside ``auto``'s best two (about 60 %
         more evaluations; docs/interpretations.md H11 for what each gives on COMPleib).
+    workers : int
+        Processes that run the nonsmooth stage's starts and continuations in parallel (1: in this
+        process). The answer is the same for any number: every run has its own budget and objective.
 
     Returns
     -------
@@ -1268,6 +1296,8 @@ def synthesize_sof_hinf(
         raise InputError(f"max_gain_norm = {max_gain_norm!r} must be a positive number (plant units)")
     if balance not in BALANCE_CHOICES:
         raise InputError(f"balance = {balance!r}; choose one of {', '.join(BALANCE_CHOICES)}")
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= 1024):
+        raise InputError(f"workers = {workers!r} must be an integer in 1..1024")
     plants = _as_plants(plant)
     d = plants[0].dims
     st = _as_structure(structure, d["nu"], d["ny"])
@@ -1314,7 +1344,15 @@ def synthesize_sof_hinf(
                 alt = None
             else:
                 used_balance = f"{sc.balance}+{alt.balance}"
-        found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals, max_gain_norm, alt)
+        if workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(workers) as pool:
+                found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals,
+                                                          max_gain_norm, alt, pool)
+        else:
+            found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals, max_gain_norm,
+                                                      alt)
         candidates += found
     # certify the candidates independently (python-control) in the order of their own values and keep
     # the best stable one; a candidate whose value exceeds a certified one by more than the two norm
