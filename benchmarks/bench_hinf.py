@@ -1,6 +1,6 @@
 """Static-output-feedback H-infinity on COMPleib plants: value and time, against the paper's method alone.
 
-Run: ``python benchmarks/bench_hinf.py [NAME ...] [--max-states N] [--seeds 0,1,2]``. Default: a
+Run: ``python benchmarks/bench_hinf.py [NAME ...] [--max-states N] [--seeds 0,1,2] [--workers N]``. Default: a
 representative set (small, lightly damped, singular, and the 40-state DLR2). For every plant and seed
 it runs the full design (LMI coordinate descent + nonsmooth stage) and, as the baseline in the same run,
 the paper's method alone (the LMI coordinate descent, 100 iterations, no refinement; only up to 12
@@ -48,6 +48,8 @@ def main() -> None:
     ap.add_argument("--max-iter", type=int, default=None,
                     help="LMI iterations of the full design (default: the design's own rule by plant size)")
     ap.add_argument("--jsonl", default=None, help="also append one JSON line per plant to this file")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="processes of the nonsmooth stage (the answer is the same for any number)")
     args = ap.parse_args()
     plants = json.loads(DATA.read_text())["plants"]
     names = sorted(plants) if args.all else (args.names or DEFAULT)
@@ -64,7 +66,7 @@ def main() -> None:
         for seed in seeds:
             t = time.perf_counter()
             try:
-                d = synthesize_sof_hinf(plant, seed=seed, max_iter=args.max_iter)
+                d = synthesize_sof_hinf(plant, seed=seed, max_iter=args.max_iter, workers=args.workers)
             except Exception as exc:  # noqa: BLE001 - report and go on to the next plant
                 print(f"{name:8s} {nx:3d} failed: {type(exc).__name__}: {exc}")
                 break

@@ -161,6 +161,10 @@ def test_units_and_geometry():
         fit_records([rec], "msrubber", frame=Frame("force"), fixed={"mu": 1.0})
     with pytest.raises(InputError, match="tesla_per_ampere"):
         Frame("force", tesla_per_ampere=-1.0)
+    with pytest.raises(InputError, match="beta"):
+        fit_records([rec], "bouc-wen", fixed={"beta": -1.0})
+    with pytest.raises(InputError, match="delta1"):
+        fit_records([rec], "msrubber", frame=Frame("force"), fixed={"delta1": -2.0})
 
 
 def test_a_held_parameter_is_held_and_a_single_current_holds_the_field_law():

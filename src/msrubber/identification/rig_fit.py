@@ -43,7 +43,7 @@ from scipy.optimize import least_squares
 from scipy.stats import qmc
 
 from .._numba import njit
-from ..exceptions import DataError, InputError, SolverError
+from ..exceptions import DataError, InputError, ParameterError, SolverError
 from ..materials import kernels as mk
 from ..materials.kernels import N_FRICTION_STATE
 from ..materials.parameters import MSRubberParameters
@@ -453,6 +453,23 @@ _DEFAULT_FIXED = {"bouc-wen": ("A", "n"), "msrubber": ()}
 _FIELD_PARAMETERS = {"msrubber": ("B_s", "delta1", "delta2", "delta3"), "bouc-wen": ("alpha_b", "c0b", "c1b")}
 
 
+def _check_held(model, heur, held, n_maxwell) -> None:
+    """Refuse held values that no valid parameter set has (a negative beta, gamma beyond beta, a delta
+    at or below -1), before any work."""
+    v = {**heur, **{k: x for k, x in held.items() if k != "tau_b"}}
+    try:
+        if model == "bouc-wen":
+            v["gamma"] = v.pop("gamma_ratio") * v["beta"]
+            BoucWenParameters(**{k: v[k] for k in bw.PARAM_NAMES})
+        else:
+            MSRubberParameters(**{k: v[k] for k in ("mu_e0", "tau_fmax0", "gamma_half0", "B_s", "delta1", "delta2",
+                                                    "delta3")},
+                               G=tuple(v[f"G{i}"] for i in range(1, n_maxwell + 1)),
+                               eta=tuple(v[f"eta{i}"] for i in range(1, n_maxwell + 1)))
+    except ParameterError as exc:
+        raise InputError(f"a held value gives no valid {model} model: {exc}") from None
+
+
 def fit_records(
     records: Sequence[RigRecord],
     model: Literal["msrubber", "bouc-wen"] = "msrubber",
@@ -555,6 +572,7 @@ def fit_records(
         if beta is None:
             raise InputError("holding gamma needs beta held too (it is fitted as gamma/beta)")
         held["gamma_ratio"] = held["gamma_ratio"] / beta
+    _check_held(model, heur, held, n_maxwell)
     switching = any(i.switches for i in inputs)
     tau_identified = tau_b is None and switching
     if not tau_identified:

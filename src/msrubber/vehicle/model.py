@@ -25,7 +25,6 @@ up positive) [rad].
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
