@@ -49,17 +49,28 @@ def _reference_force(p, amp, w, t, u):
     return c1 * yd + p["k1"] * x + p["f0"]
 
 
-@pytest.mark.parametrize("amp, freq, dt", [(0.025, 0.25, 0.005), (0.005, 3.0, 0.001)])
-def test_the_step_converges_at_first_order_to_a_stiff_solver(amp, freq, dt):
+#: a damper whose internal spring k0 relaxes y within milliseconds, so that the deflection's path inside a
+#: step matters (in P it hardly does: k0 / (c0 + c1) is 0.05 1/s)
+STIFF_K0 = dict(P, c0a=50.0, c0b=0.0, c1a=500.0, c1b=0.0, k0=2.0e4)
+
+
+@pytest.mark.parametrize("p, amp, freq, dt, order", [(P, 0.025, 0.25, 0.005, True), (P, 0.005, 3.0, 0.001, True),
+                                                     (STIFF_K0, 0.01, 2.0, 0.005, False)])
+def test_the_step_converges_at_first_order_to_a_stiff_solver(p, amp, freq, dt, order):
+    """Against Radau on the exact sine. With a fast internal spring the error has a floor, 3e-5 of the RMS
+    force: the step takes the deflection linear between samples 5 ms apart; it is held there to 1e-4."""
     t, x, xd, w = _sine(amp, freq, dt, 2)
-    ref = _reference_force(P, amp, w, t, 1.0)[1:]
+    ref = _reference_force(p, amp, w, t, 1.0)[1:]
     errs = []
     for h in (1e-3, 5e-4, 2.5e-4):
-        F, _, bad = K.simulate_path(x[1:], xd[1:], np.ones(t.size - 1), dt, K.substeps_for(dt, h), _arr(P),
+        F, _, bad = K.simulate_path(x[1:], xd[1:], np.ones(t.size - 1), dt, K.substeps_for(dt, h), _arr(p),
                                     np.array([0.0, xd[0], 0.0, 0.0]))
         assert bad == 0
         errs.append(np.sqrt(np.mean((F - ref) ** 2) / np.mean(ref**2)))
     assert errs[-1] < 3e-3
+    if not order:
+        assert max(errs) < 1e-4
+        return
     for a, b in zip(errs, errs[1:]):  # backward Euler: halving the substep halves the error
         assert 1.6 < a / b < 2.4
 
