@@ -1026,10 +1026,10 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
     tasks = [(sc, max_gain_norm, x0, short) for x0 in starts]
     if fa is not None:  # the same gains in the other coordinates
         tasks += [(alt, max_gain_norm, alt.free(alt.to_scaled(sc.from_scaled(sc.expand(x0)))), short) for x0 in starts]
-    spent = 0
+    remote = 0  # evaluations of the runs in their own objectives
     first = []
     for k, (fx, x, ev) in enumerate(_map(_short_run, tasks, pool)):
-        spent += ev
+        remote += ev
         if math.isfinite(fx):
             first.append((fx, x, 0 if k < len(starts) else 1))
     first.sort(key=lambda c: c[0])
@@ -1039,7 +1039,7 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
     # which converges where BFGS crawls across the kinks of several active peaks
     for (fx, x, ev), (_, _, j) in zip(_map(_long_run, [(coords[j], max_gain_norm, x0, max_evals)
                                                        for _, x0, j in chosen], pool), chosen):
-        spent += ev
+        remote += ev
         results.append((fx, x, j))
     if results:
         # polish the best point: gradient sampling moves off a kink that the peak model does not capture
@@ -1058,7 +1058,7 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
                 break
         results.append((fx, x, j))  # each step returns the best point it saw: fx never exceeds the start's
     out = [(fx, coords[j].from_scaled(coords[j].expand(x)), True) for fx, x, j in results]
-    return out, spent + sum(o.evaluations for o in objectives), len(starts) * len(objectives)
+    return out, remote + sum(o.evaluations for o in objectives), len(starts) * len(objectives)
 
 
 def _norm_or_inf(plant: LTIPlant, K, method: str = "auto", check: str = "fast") -> ClosedLoopNorm:
