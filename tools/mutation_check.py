@@ -369,6 +369,8 @@ MUTATIONS = [
              "    c0 = p[2] + p[3]\n    c1 = p[4] + p[5] * u", (U + "test_mrdamper.py", U + "test_rig_fit.py" + "::test_a_bouc_wen_damper_comes_back_from_an_independent_integration")),
     Mutation("bw-interpolation", "mrdamper/kernels.py", "x0 + s * (x - x0), xd0 + s * (xd - xd0)",
              "x, xd0 + s * (xd - xd0)", (U + "test_mrdamper.py",)),
+    Mutation("bw-inverse-bracket", "mrdamper/kernels.py", "            lo, f_lo, g_lo = mid, f_mid, g_mid",
+             "            lo, f_lo = mid, f_mid", (U + "test_mrdamper.py::test_the_inverse_finds_the_command_of_a_force_and_leaves_the_state_alone",)),
     Mutation("bw-gamma-bound", "mrdamper/parameters.py", "        if not -self.beta < self.gamma <= self.beta:",
              "        if not -self.beta <= self.gamma <= 2 * self.beta:", (U + "test_mrdamper.py" + "::test_bad_parameters_are_refused_by_name",)),
     Mutation("rig-lag-recursion", "identification/rig_fit.py", "        u[k] = v[k] + (u[k - 1] - v[k]) * lag",

@@ -161,3 +161,25 @@ def test_an_ms_rubber_loader_refuses_a_bouc_wen_file(tmp_path):
     save_bouc_wen(spencer1997.damper, tmp_path / "bw.json")
     with pytest.raises(ParameterError, match="Bouc-Wen"):
         load_parameters(tmp_path / "bw.json")
+
+
+def test_the_inverse_finds_the_command_of_a_force_and_leaves_the_state_alone():
+    """The damper's inverse model: for a force that some command in range gives, that command (within the
+    tolerance) and that force; for one out of range, the closest command, saturated; the state untouched."""
+    rng = np.random.default_rng(4)
+    p = _arr(P)
+    t, x, xd, _ = _sine(0.01, 2.0, 1e-3, 1.3)
+    state = np.array([0.0, xd[0], 0.0, 0.0])
+    _, state, _ = K.simulate_path(x[1:-1], xd[1:-1], np.full(t.size - 2, 0.4), 1e-3, 1, p, state)
+    before = state.copy()
+    work = np.empty(4)
+    for u_true in rng.uniform(0.05, 0.95, size=8):
+        target, _ = K.step_into(state, x[-1], xd[-1], u_true, 1e-3, 1, p, work)
+        u, f, sat, n = K.required_current(state, x[-1], xd[-1], target, 0.0, 1.0, 1e-9, 9, -1.0, 1e-3, 1, p, work)
+        assert not sat and abs(u - u_true) < 1e-6 and f == pytest.approx(target, rel=1e-6) and n > 9
+    np.testing.assert_array_equal(state, before)
+    f_hi, _ = K.step_into(state, x[-1], xd[-1], 1.0, 1e-3, 1, p, work)
+    f_lo, _ = K.step_into(state, x[-1], xd[-1], 0.0, 1e-3, 1, p, work)
+    u, f, sat, _ = K.required_current(state, x[-1], xd[-1], f_hi + 2 * (f_hi - f_lo), 0.0, 1.0, 1e-9, 9, -1.0, 1e-3, 1,
+                                      p, work)
+    assert sat and u == 1.0 and f == f_hi

@@ -41,7 +41,7 @@ import math
 import numpy as np
 from .._numba import njit
 
-__all__ = ["N_PARAMS", "N_STATE", "PARAM_NAMES", "step_into", "simulate_path", "substeps_for"]
+__all__ = ["N_PARAMS", "N_STATE", "PARAM_NAMES", "step_into", "simulate_path", "substeps_for", "required_current"]
 
 PARAM_NAMES = ("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0", "k1", "f0", "gamma", "beta", "A", "n")
 N_PARAMS = len(PARAM_NAMES)
@@ -185,3 +185,75 @@ def simulate_path(x, xd, u, dt, nsub, p, state0):
             bad += 1
         a, b = b, a
     return force, a, bad
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def required_current(state, x, xd, target, u_lo, u_hi, tol, n_grid, u_prev, dt, nsub, p, work):
+    """The inverse model of the damper: the command ``u`` in ``[u_lo, u_hi]`` whose step to ``(x, xd)``
+    gives the force ``target`` [N], by trial steps from ``state`` (never modified; ``work`` is a scratch
+    state of 4 entries).
+
+    The force need not be monotone in u (alpha z changes sign with z), so, as the MS-rubber inverse's
+    robust method: every sign change of ``g(u) = target - F(u)`` on a grid of ``n_grid`` commands, then
+    bisection to ``tol`` on the bracket nearest ``u_prev`` (``u_prev < 0``: the lowest); without a sign
+    change, the grid command of the least ``|g|``, flagged saturated. Returns ``(u, force, saturated,
+    evaluations)``.
+    """
+    m = n_grid if n_grid >= 2 else 2
+    h = (u_hi - u_lo) / (m - 1)
+    best_dist = math.inf
+    best_i = -1
+    g_prev = 0.0
+    g_a = 0.0
+    min_abs = math.inf
+    min_i = 0
+    f_min = 0.0
+    n = 0
+    for i in range(m):
+        u = u_lo + i * h if i < m - 1 else u_hi
+        f, _ = step_into(state, x, xd, u, dt, nsub, p, work)
+        n += 1
+        g = target - f
+        if g == 0.0:
+            return u, f, False, n
+        if abs(g) < min_abs:
+            min_abs = abs(g)
+            min_i = i
+            f_min = f
+        if i > 0 and g_prev * g < 0.0:
+            a = u - h
+            if u_prev < 0.0:
+                dist = a
+            elif u_prev < a:
+                dist = a - u_prev
+            elif u_prev > u:
+                dist = u_prev - u
+            else:
+                dist = 0.0
+            if dist < best_dist:
+                best_dist = dist
+                best_i = i
+                g_a = g_prev
+        g_prev = g
+    if best_i < 0:
+        return (u_lo + min_i * h if min_i < m - 1 else u_hi), f_min, True, n
+    lo = u_lo + (best_i - 1) * h
+    hi = u_lo + best_i * h if best_i < m - 1 else u_hi
+    g_lo = g_a
+    f_lo, _ = step_into(state, x, xd, lo, dt, nsub, p, work)
+    f_hi, _ = step_into(state, x, xd, hi, dt, nsub, p, work)
+    n += 2
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        f_mid, _ = step_into(state, x, xd, mid, dt, nsub, p, work)
+        n += 1
+        g_mid = target - f_mid
+        if g_mid == 0.0:
+            return mid, f_mid, False, n
+        if g_lo * g_mid < 0.0:
+            hi, f_hi = mid, f_mid
+        else:
+            lo, f_lo, g_lo = mid, f_mid, g_mid
+    if abs(target - f_lo) <= abs(target - f_hi):
+        return lo, f_lo, False, n
+    return hi, f_hi, False, n
