@@ -183,3 +183,18 @@ def test_the_inverse_finds_the_command_of_a_force_and_leaves_the_state_alone():
     u, f, sat, _ = K.required_current(state, x[-1], xd[-1], f_hi + 2 * (f_hi - f_lo), 0.0, 1.0, 1e-9, 9, -1.0, 1e-3, 1,
                                       p, work)
     assert sat and u == 1.0 and f == f_hi
+
+
+def test_simulate_force_starts_at_rest_and_follows_the_kernel():
+    from msrubber.mrdamper import simulate_force
+
+    t, x, xd, _ = _sine(0.01, 2.0, 1e-3, 1.0)
+    u = np.full(t.size, 0.5)
+    F, bad = simulate_force(BoucWenParameters(**P), x, xd, u, 1e-3)
+    assert bad == 0 and F.shape == x.shape
+    c0, c1 = P["c0a"] + 0.5 * P["c0b"], P["c1a"] + 0.5 * P["c1b"]
+    assert F[0] == pytest.approx(c0 * c1 / (c0 + c1) * xd[0] + P["f0"], rel=1e-12)  # z = 0, y = x at rest
+    ref, _, _ = K.simulate_path(x[1:], xd[1:], u[1:], 1e-3, 1, _arr(P), np.array([0.0, xd[0], 0.0, 0.0]))
+    np.testing.assert_array_equal(F[1:], ref)
+    with pytest.raises(ParameterError, match="one length"):
+        simulate_force(BoucWenParameters(**P), x, xd[:-1], u, 1e-3)

@@ -48,7 +48,7 @@ from ..materials import kernels as mk
 from ..materials.kernels import N_FRICTION_STATE
 from ..materials.parameters import MSRubberParameters
 from ..mrdamper import kernels as bw
-from ..mrdamper.parameters import BoucWenParameters
+from ..mrdamper.parameters import BoucWenParameters, simulate_force
 from .fit import IdentifiabilityWarning, _sorted_maxwell, _uncertainty
 from .records import RigRecord
 
@@ -189,15 +189,9 @@ def _bouc_wen_force(values: dict, inp: _Input, tau_b: float, max_substep: float,
     """The Bouc-Wen force over a record; ``failures`` (if given) gets the record's count of steps whose
     substeps did not converge even when split (docs/interpretations.md D2)."""
     p = np.array([values[k] for k in bw.PARAM_NAMES])
-    u = _lagged(inp.v, inp.dt, tau_b)
-    state0 = np.array([inp.x[0], inp.xd[0], 0.0, inp.x[0]])
-    c0, c1 = p[2] + p[3] * u[0], p[4] + p[5] * u[0]
-    out = np.empty(inp.x.size)
-    out[0] = c1 * c0 * inp.xd[0] / (c0 + c1) + p[7] * inp.x[0] + p[8]
-    out[1:], _, bad = bw.simulate_path(inp.x[1:], inp.xd[1:], u[1:], inp.dt, bw.substeps_for(inp.dt, max_substep),
-                                       p, state0)
+    out, bad = simulate_force(p, inp.x, inp.xd, _lagged(inp.v, inp.dt, tau_b), inp.dt, max_substep)
     if bad and failures is not None:
-        failures[inp.name] = int(bad)
+        failures[inp.name] = bad
     return out
 
 

@@ -22,9 +22,9 @@ import numpy as np
 
 from .._io import atomic_write_text, read_json
 from ..exceptions import ParameterError
-from .kernels import PARAM_NAMES
+from .kernels import PARAM_NAMES, simulate_path, substeps_for
 
-__all__ = ["BoucWenParameters", "load_bouc_wen", "save_bouc_wen", "UNITS"]
+__all__ = ["BoucWenParameters", "load_bouc_wen", "save_bouc_wen", "simulate_force", "UNITS"]
 
 #: the unit of each parameter ("u": the command's unit)
 UNITS = {"alpha_a": "N/m", "alpha_b": "N/(m u)", "c0a": "N s/m", "c0b": "N s/(m u)", "c1a": "N s/m",
@@ -139,3 +139,27 @@ def load_bouc_wen(path) -> BoucWenParameters:
 def save_bouc_wen(params: BoucWenParameters, path) -> None:
     """Write a parameter file atomically."""
     atomic_write_text(path, json.dumps(params.to_dict(), indent=2) + "\n")
+
+
+def simulate_force(params: "BoucWenParameters | np.ndarray", deflection, velocity, command, dt: float,
+                   max_substep: float = 1e-3) -> tuple[np.ndarray, int]:
+    """The damper's force [N] along a deflection history ``deflection[k]`` [m] with rate ``velocity[k]``
+    [m/s] and effective command ``command[k]`` [A or V] at ``t = k dt``, from rest at the first sample
+    (z = 0, the internal displacement y at the first deflection); substeps of at most ``max_substep`` [s]
+    (docs/interpretations.md D2). Returns ``(force, failures)``: ``failures`` counts the steps whose
+    substeps did not converge even when split.
+    """
+    p = params.as_array() if isinstance(params, BoucWenParameters) else np.asarray(params, dtype=float)
+    x = np.ascontiguousarray(deflection, dtype=float)
+    xd = np.ascontiguousarray(velocity, dtype=float)
+    u = np.ascontiguousarray(command, dtype=float)
+    if not (x.shape == xd.shape == u.shape and x.ndim == 1 and x.size >= 1):
+        raise ParameterError("deflection, velocity and command must be 1-D arrays of one length")
+    if not (math.isfinite(dt) and dt > 0 and math.isfinite(max_substep) and max_substep > 0):
+        raise ParameterError(f"dt = {dt!r} and max_substep = {max_substep!r} must be > 0 s")
+    c0, c1 = p[2] + p[3] * u[0], p[4] + p[5] * u[0]
+    out = np.empty(x.size)
+    out[0] = c1 * c0 * xd[0] / (c0 + c1) + p[7] * x[0] + p[8]
+    state0 = np.array([x[0], xd[0], 0.0, x[0]])
+    out[1:], _, bad = simulate_path(x[1:], xd[1:], u[1:], dt, substeps_for(dt, max_substep), p, state0)
+    return out, int(bad)
