@@ -403,6 +403,8 @@ MUTATIONS = [
     Mutation("c-brent-swap", CL, "            fb = fc;\n            fc = fa;\n", "            fb = fc;\n", (CT,)),
     Mutation("c-golden-kink", CL, "            if (gtol > tol && ms <= MSR_KINK_RTOL * (1.0 > at ? 1.0 : at)) {",
              "            if (gtol > tol && ms <= 0.0) {", (CT,)),
+    Mutation("c-device-damper", CL, "    return fr + d->parallel_stiffness * deflection + d->damping * deflection_velocity;",
+             "    return fr + d->parallel_stiffness * deflection + d->damping * deflection;", (CT,)),
     Mutation("c-actuator-slew-dt", CL, "double lo = a->field - a->slew * a->dt, hi = a->field + a->slew * a->dt;",
              "double lo = a->field - a->slew, hi = a->field + a->slew * a->dt;", (CT,)),
     Mutation("quarter-fd-tangent-ignored", "simulation.py", 'integ.tangent == "fd", bool(integ.paper_start)',

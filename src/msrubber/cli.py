@@ -1340,28 +1340,33 @@ def export():
               help="Actuator lag [s] (0: none).")
 @click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
               help="Actuator slew limit [T/s] (0: none).")
+@click.option("--device", "device_file", type=click.Path(dir_okay=False), default=None,
+              help="The device of MSR_DEVICE_INIT: a JSON object with the device keys (a vehicle file's device), or "
+                   "a quarter-car vehicle file. Default: the paper's (Sec. 4.1).")
 @click.option("--no-compile", is_flag=True, help="Write the sources only (no compiler needed; no code size).")
 @click.option("--json", "as_json", is_flag=True,
               help="Print {folder, files, n_maxwell, n_grid, method, state_bytes, code_bytes, "
                    "worst_case_evaluations_per_step, worst_case_operations_per_step, compiler}.")
 @_inverse_model_options
-def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, no_compile, as_json, method, b_lower, b_upper,
-             tol, n_grid):
+def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, device_file, no_compile, as_json, method, b_lower,
+             b_upper, tol, n_grid):
     """Write the C99 library of the material, the inverse model and the actuator, with the parameters in a
     generated header; compile it with the system C compiler (-std=c99 -Wall -Wextra -Werror -O2) and print
     its sizes."""
     from pathlib import Path
 
     from .export.c_library import compile_library, find_c_compiler, write_c_library
+    from .vehicle.model import load_device
 
     material = _load_params(params, "maxwell")
+    device = load_device(device_file)
     opts = _inverse_options(b_lower, b_upper, tol, n_grid)
     if not no_compile and find_c_compiler() is None:
         raise click.UsageError("no C compiler found (set CC, or install gcc); give --no-compile to write the "
                                "sources only")
     origin = params or "wang2021-round3"
     lib = write_c_library(material, Path(out_dir), origin=origin, dt=dt, exact=maxwell_update == "exact",
-                          method=method, inverse=opts, tau_b=tau_b, slew=slew_rate)
+                          method=method, inverse=opts, tau_b=tau_b, slew=slew_rate, device=device)
     if not no_compile:
         lib = compile_library(lib)
     if as_json:

@@ -44,11 +44,15 @@ def _structs(n):
         _fields_ = [("field", ctypes.c_double), ("stress", ctypes.c_double), ("saturated", ctypes.c_int),
                     ("evaluations", ctypes.c_int)]
 
+    class Device(ctypes.Structure):
+        _fields_ = [("strain_per_deflection", ctypes.c_double), ("force_per_stress", ctypes.c_double),
+                    ("parallel_stiffness", ctypes.c_double), ("damping", ctypes.c_double)]
+
     class Actuator(ctypes.Structure):
         _fields_ = [("tau_b", ctypes.c_double), ("slew", ctypes.c_double), ("lag", ctypes.c_double),
                     ("dt", ctypes.c_double), ("field", ctypes.c_double)]
 
-    return Material, State, Coeffs, Result, Actuator
+    return Material, State, Coeffs, Result, Actuator, Device
 
 
 class Lib:
@@ -58,7 +62,7 @@ class Lib:
                        check=True, capture_output=True)
         self.dll = ctypes.CDLL(str(so))
         self.n = n
-        self.Material, self.State, self.Coeffs, self.Result, self.Actuator = _structs(n)
+        self.Material, self.State, self.Coeffs, self.Result, self.Actuator, self.Device = _structs(n)
         d = self.dll
         P = ctypes.POINTER
         d.msr_step.restype = ctypes.c_double
@@ -70,6 +74,13 @@ class Lib:
                                   ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double,
                                   ctypes.c_double]
         d.msr_grid_table_init.argtypes = [ctypes.c_void_p, P(self.Material), ctypes.c_double, ctypes.c_double]
+        d.msr_device_step.restype = ctypes.c_double
+        d.msr_device_step.argtypes = [P(self.Device), P(self.Material), P(self.Coeffs), P(self.State), ctypes.c_double,
+                                      ctypes.c_double, ctypes.c_double, P(self.State), P(ctypes.c_double)]
+        d.msr_device_required_field.restype = self.Result
+        d.msr_device_required_field.argtypes = [ctypes.c_int, P(self.Device), P(self.Material), P(self.Coeffs),
+                                                ctypes.c_void_p, P(self.State), ctypes.c_double, ctypes.c_double,
+                                                ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double]
         d.msr_actuator_init.argtypes = [P(self.Actuator), ctypes.c_double, ctypes.c_double, ctypes.c_double,
                                         ctypes.c_double]
         d.msr_actuator_step.restype = ctypes.c_double
@@ -250,6 +261,11 @@ def test_export_c_command(tmp_path, monkeypatch):
     assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == ["example_main.c", "msrubber_material.c",
                                                                     "msrubber_material.h", "msrubber_params.h"]
     assert "#define MSR_METHOD 0" in (tmp_path / "lib" / "msrubber_params.h").read_text()
+    (tmp_path / "dev.json").write_text(json.dumps({"device": {"layers": 8, "stacks": 4, "layer_area": 0.02}}))
+    code, out, err = invoke(["export", "c", "--out", "libd", "--device", "dev.json", "--no-compile"], tmp_path)
+    assert code == 0, err
+    head = (tmp_path / "libd" / "msrubber_params.h").read_text()
+    assert "#define MSR_DEVICE_INIT { 12.5, 0.08, 2100.0, 200.0 }" in head and "8 layers in 4 stacks" in head
     monkeypatch.setenv("CC", "/nonexistent/cc")
     code, out, err = invoke(["export", "c", "--out", "lib2"], tmp_path)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "no C compiler" in err
@@ -272,3 +288,35 @@ def test_the_guide_s_c_example_compiles_and_runs(tmp_path):
                         "-lm"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert subprocess.run([str(exe)], capture_output=True).returncode == 0
+
+
+def test_the_c_device_is_the_vehicle_device(lib):
+    """The device's force on the body: force_per_stress x stress at deflection x strain_per_deflection,
+    plus the parallel spring and damper (msrubber.vehicle.MSRubberDevice); its inverse is the material's on
+    the stress force / force_per_stress."""
+    from msrubber.vehicle import MSRubberDevice
+
+    dev = MSRubberDevice(layers=8, stacks=2, layer_thickness=0.03, layer_area=0.012, parallel_stiffness=1800.0,
+                         damping=150.0)
+    d = lib.Device(dev.strain_per_deflection, dev.force_per_stress, dev.parallel_stiffness, dev.damping)
+    params = WANG if lib.n == 3 else MSRubberParameters(**{**_scalars(WANG), "G": (4e4,), "eta": (0.02,)})
+    p = np.array(list(_scalars(params).values()))
+    decay, gain = mk.maxwell_coefficients(np.array(params.G), np.array(params.eta), 1e-3, True)
+    m, c = lib.material(params), lib.Coeffs()
+    lib.dll.msr_maxwell_coefficients(m, 1e-3, 1, c)
+    state = np.zeros(5 + lib.n)
+    work = np.empty(ik.work_size(N_GRID))
+    for k in range(1, 60):
+        q, v, B = 0.02 * math.sin(k / 7), 0.02 / 7e-3 * math.cos(k / 7), 0.83 * (k % 5) / 4
+        out = np.empty_like(state)
+        stress, _ = mk.step_coeffs_into(state, q * dev.strain_per_deflection, B, p, decay, gain, out)
+        fr = ctypes.c_double()
+        total = lib.dll.msr_device_step(d, m, c, lib.state(state), q, v, B, lib.State(), ctypes.byref(fr))
+        assert fr.value == pytest.approx(dev.force_per_stress * stress, rel=1e-13)
+        assert total == pytest.approx(dev.force_per_stress * stress + dev.parallel_stiffness * q + dev.damping * v,
+                                      rel=1e-13)
+        ref = ik.solve_into(1, state, q * dev.strain_per_deflection, 400.0 / dev.force_per_stress, 0.0, 0.83, 1e-6,
+                            N_GRID, -1.0, p, decay, gain, ik.NO_TABLE, work)
+        r = lib.dll.msr_device_required_field(1, d, m, c, None, lib.state(state), q, 400.0, 0.0, 0.83, 1e-6, -1.0)
+        assert (r.field, r.stress, bool(r.saturated)) == (ref[0], ref[1], bool(ref[2]))
+        state = out

@@ -492,6 +492,29 @@ msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coef
     return msr_robust(m, table, s, gamma, target, B_lo, B_hi, tol, B_prev, ve);
 }
 
+/* --------------------------------------------------------------------------- the device */
+/* the device of the vehicle kernels: strain = deflection x strain_per_deflection, rubber force =
+ * force_per_stress x stress, plus k x deflection + c x rate */
+double msr_device_step(const msr_device *d, const msr_material *m, const msr_coeffs *c, const msr_state *s,
+                       double deflection, double deflection_velocity, double B, msr_state *out, double *rubber_force)
+{
+    double stress = msr_step(m, c, s, deflection * d->strain_per_deflection, B, out, NULL);
+    double fr = d->force_per_stress * stress;
+    if (rubber_force != NULL) {
+        *rubber_force = fr;
+    }
+    return fr + d->parallel_stiffness * deflection + d->damping * deflection_velocity;
+}
+
+msr_inverse_result msr_device_required_field(int method, const msr_device *d, const msr_material *m,
+                                             const msr_coeffs *c, const msr_grid_table *table, const msr_state *s,
+                                             double deflection, double force, double B_lo, double B_hi, double tol,
+                                             double B_prev)
+{
+    return msr_inverse(method, m, c, table, s, deflection * d->strain_per_deflection, force / d->force_per_stress,
+                       B_lo, B_hi, tol, B_prev);
+}
+
 /* --------------------------------------------------------------------------- the field actuator */
 void msr_actuator_init(msr_actuator *a, double tau_b, double slew, double dt, double B0)
 {

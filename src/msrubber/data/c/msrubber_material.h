@@ -78,6 +78,15 @@ typedef struct {
     double field;      /* the applied field [T] */
 } msr_actuator;
 
+/* The device (msrubber.vehicle.MSRubberDevice): shear strain per metre of deflection [1/m], force per
+ * unit stress [m^2] (stacks x layer area), the parallel spring [N/m] and damper [N s/m]. */
+typedef struct {
+    double strain_per_deflection;
+    double force_per_stress;
+    double parallel_stiffness;
+    double damping;
+} msr_device;
+
 /* Eqs. (8)-(10): the field-dependent mu_e [Pa], tau_fmax [Pa], gamma_half [-] at field B [T]. */
 void msr_field_dependent(const double p[7], double B, double *mu_e, double *tau_fmax, double *gamma_half);
 
@@ -104,6 +113,21 @@ void msr_grid_table_init(msr_grid_table *t, const msr_material *m, double B_lo, 
 msr_inverse_result msr_inverse(int method, const msr_material *m, const msr_coeffs *c, const msr_grid_table *table,
                                const msr_state *s, double gamma, double target, double B_lo, double B_hi, double tol,
                                double B_prev);
+
+/* One step of the device to deflection [m] and its rate [m/s] at field B [T]: returns the device's force on
+ * the body [N], the rubber's (force_per_stress x stress) plus the parallel spring and damper; writes the
+ * rubber's force alone into rubber_force (if not NULL; simulate's rubber_force_N) and the new state into
+ * out. */
+double msr_device_step(const msr_device *d, const msr_material *m, const msr_coeffs *c, const msr_state *s,
+                       double deflection, double deflection_velocity, double B, msr_state *out, double *rubber_force);
+
+/* The field for a desired rubber force [N] at the step to deflection [m]: the inverse model on the stress
+ * force / force_per_stress at the strain of the deflection (the result's stress is in Pa; times
+ * force_per_stress it is the rubber's force). */
+msr_inverse_result msr_device_required_field(int method, const msr_device *d, const msr_material *m,
+                                             const msr_coeffs *c, const msr_grid_table *table, const msr_state *s,
+                                             double deflection, double force, double B_lo, double B_hi, double tol,
+                                             double B_prev);
 
 /* The actuator at rest at field B0 for steps of dt [s]. */
 void msr_actuator_init(msr_actuator *a, double tau_b, double slew, double dt, double B0);
