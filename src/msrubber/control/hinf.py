@@ -917,26 +917,38 @@ def _max_norm(plants, K, method: str = "auto") -> float:
 
 
 # ----------------------------------------------------------------------------------- nonsmooth stage
-def _random_starts(sc: _Scaled, base_x, restarts: int, samples: int, rng, max_gain_norm, f_abs) -> list[np.ndarray]:
+def _sample_value(task):
+    """The largest norm of a sampled gain over the plants, inf if it breaks the bound or destabilises one."""
+    sc, max_gain_norm, x = task
+    Ks = sc.expand(x)
+    if not sc.gain_within(Ks, max_gain_norm) or _max_abscissa(sc.plants, Ks) >= 0:
+        return math.inf
+    return _max_norm(sc.plants, Ks)
+
+
+def _random_starts(sc: _Scaled, base_x, restarts: int, samples: int, rng, max_gain_norm, f_abs,
+                   workers_pool=None) -> list[np.ndarray]:
     """``restarts`` extra starts: the best of ``samples`` seeded random gains that stabilise every plant
     (log-uniform magnitudes over six decades around ``base_x``, random signs); where too few of them
-    stabilise (an unstable plant), random gains stabilised by the spectral-abscissa BFGS, as HIFOO does."""
+    stabilise (an unstable plant), random gains stabilised by the spectral-abscissa BFGS, as HIFOO does.
+    The samples are drawn first, in order, and then evaluated (in ``workers_pool`` if given, in chunks),
+    so the starts do not depend on the number of workers."""
     if restarts <= 0:
         return []
     n = base_x.size
     scale = max(1.0, float(np.max(np.abs(base_x), initial=0.0)))
-    pool = []
+    xs = []
     for k in range(samples):
         if k % 2:  # broad: log-uniform magnitudes, random signs
-            x = scale * 10.0 ** rng.uniform(-3.0, 3.0, size=n) * rng.choice([-1.0, 1.0], size=n)
+            xs.append(scale * 10.0 ** rng.uniform(-3.0, 3.0, size=n) * rng.choice([-1.0, 1.0], size=n))
         else:  # local: the base gain perturbed at a random scale
-            x = base_x + scale * 10.0 ** rng.uniform(-2.0, 0.0) * rng.normal(size=n)
-        Ks = sc.expand(x)
-        if not sc.gain_within(Ks, max_gain_norm) or _max_abscissa(sc.plants, Ks) >= 0:
-            continue
-        value = _max_norm(sc.plants, Ks)
-        if math.isfinite(value):
-            pool.append((value, x))
+            xs.append(base_x + scale * 10.0 ** rng.uniform(-2.0, 0.0) * rng.normal(size=n))
+    tasks = [(sc, max_gain_norm, x) for x in xs]
+    if workers_pool is not None and len(tasks) > 1:
+        values = list(workers_pool.map(_sample_value, tasks, chunksize=max(1, len(tasks) // 16)))
+    else:
+        values = [_sample_value(t) for t in tasks]
+    pool = [(v, x) for v, x in zip(values, xs) if math.isfinite(v)]
     pool.sort(key=lambda c: c[0])
     starts = [x for _, x in pool[:restarts]]
     target = -1e-2 * max(1.0, max(float(np.max(np.abs(np.linalg.eigvals(p.A).real))) for p in sc.plants))
@@ -1013,7 +1025,7 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
         if not any(np.allclose(x, y, rtol=1e-12, atol=1e-300) for y in starts):
             starts.append(x)
     starts += _random_starts(sc, starts[0], restarts, samples, rng, max_gain_norm,
-                             _spectral_abscissa_and_gradient(sc, max_gain_norm))
+                             _spectral_abscissa_and_gradient(sc, max_gain_norm), pool)
     # successive halving (deterministic): every start gets a short BFGS run; the best two continue; the
     # best of those is polished. A fixed early cut by value would kill good starts that begin high (on
     # COMPleib AC9 the stabilising gain starts at 1e3 and ends at 1.01, while the LMI gain starts at 20
