@@ -92,25 +92,25 @@ class Frame:
             if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"{k} = {v!r} must be a finite number > 0")
 
+    def _converted(self, rec: RigRecord, values, kind: str, material_kind: str, factor, multiply: bool) -> np.ndarray:
+        """``values`` (a record column of ``kind``) in the frame's units: as they are when the kinds agree,
+        else through ``factor``: into material units ``values * factor`` if ``multiply`` else
+        ``values / factor``, and the inverse operation out of them."""
+        if (kind == material_kind) == (self.units == "material"):
+            return values
+        if factor is None:
+            raise DataError(f"{rec.source}: the record has {kind} and the fit works in {self.units} units; give the "
+                            "device geometry (layers, stacks, layer thickness and area) or fit in "
+                            f"{'material' if kind == material_kind else 'force'} units")
+        return values * factor if multiply == (self.units == "material") else values / factor
+
     def motion(self, rec: RigRecord) -> np.ndarray:
-        if (rec.motion_kind == "strain") == (self.units == "material"):
-            return rec.motion
-        if self.strain_per_deflection is None:
-            raise DataError(f"{rec.source}: the record has {rec.motion_kind} and the fit works in {self.units} "
-                            "units; give the device geometry (layers, stacks, layer thickness and area) or fit in "
-                            f"{'force' if rec.motion_kind == 'displacement_m' else 'material'} units")
-        k = self.strain_per_deflection
-        return rec.motion * k if self.units == "material" else rec.motion / k
+        """The record's motion in the frame's units (strain = deflection x strain_per_deflection)."""
+        return self._converted(rec, rec.motion, rec.motion_kind, "strain", self.strain_per_deflection, True)
 
     def load(self, rec: RigRecord) -> np.ndarray:
-        if (rec.load_kind == "stress_Pa") == (self.units == "material"):
-            return rec.load
-        if self.force_per_stress is None:
-            raise DataError(f"{rec.source}: the record has {rec.load_kind} and the fit works in {self.units} "
-                            "units; give the device geometry (layers, stacks, layer thickness and area) or fit in "
-                            f"{'force' if rec.load_kind == 'force_N' else 'material'} units")
-        a = self.force_per_stress
-        return rec.load / a if self.units == "material" else rec.load * a
+        """The record's load in the frame's units (stress = force / force_per_stress)."""
+        return self._converted(rec, rec.load, rec.load_kind, "stress_Pa", self.force_per_stress, False)
 
     def excitation(self, rec: RigRecord) -> np.ndarray:
         if rec.excitation_kind == "current_A" and self.tesla_per_ampere is not None:

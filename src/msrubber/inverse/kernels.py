@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 from .._numba import njit
+from .._rootfind import bracket_distance
 
 from ..materials.kernels import (field_dependent, friction_elastic_stress, maxwell_coefficients, maxwell_stress,
                                  step_coeffs_into)
@@ -306,15 +307,7 @@ def robust_field(state, gamma, target, B_lo, B_hi, tol, n_grid, B_prev, p, ve, t
             min_i = i
             g_min = gi
         if i > 0 and g_prev * gi < 0.0:
-            a = B - h
-            if B_prev < 0.0:
-                dist = a
-            elif B_prev < a:
-                dist = a - B_prev
-            elif B_prev > B:
-                dist = B_prev - B
-            else:
-                dist = 0.0
+            dist = bracket_distance(B - h, B, B_prev)
             if dist < best_dist:
                 best_dist = dist
                 best_i = i

@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 from .._numba import njit
+from .._rootfind import bracket_distance
 
 __all__ = ["N_PARAMS", "N_STATE", "PARAM_NAMES", "step_into", "simulate_path", "substeps_for", "required_current"]
 
@@ -221,15 +222,7 @@ def required_current(state, x, xd, target, u_lo, u_hi, tol, n_grid, u_prev, dt, 
             min_i = i
             f_min = f
         if i > 0 and g_prev * g < 0.0:
-            a = u - h
-            if u_prev < 0.0:
-                dist = a
-            elif u_prev < a:
-                dist = a - u_prev
-            elif u_prev > u:
-                dist = u_prev - u
-            else:
-                dist = 0.0
+            dist = bracket_distance(u - h, u, u_prev)
             if dist < best_dist:
                 best_dist = dist
                 best_i = i
