@@ -726,7 +726,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     from .materials import MSRubber
     from .roads import iso8608_gq, random_road_pair, road_from_csv
     from .vehicle.model import load_vehicle
-    from .vehicle_simulation import VehicleSimulation, track_width, vehicle_lqr_gain
+    from .simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
 
     model = load_vehicle(vehicle)
     if road_kind == "bump":

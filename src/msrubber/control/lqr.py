@@ -16,7 +16,7 @@ def lqr_gain(plant: LTIPlant, rho: float = 1.0, r_floor: float = 0.0) -> np.ndar
     ``x^T Q x + 2 x^T N u + u^T R u`` with ``Q = Cz^T Cz``, ``N = Cz^T Dzu``, ``R = rho Dzu^T Dzu``; ``rho = 1``
     weighs the outputs exactly as the H-infinity design does. ``r_floor`` adds ``r_floor * max eig(R) * I``
     to ``R``: a full car's four device forces have a combination (warp) that no body acceleration sees, so
-    its ``R`` is singular and needs a floor (:func:`msrubber.vehicle_simulation.vehicle_lqr_gain`).
+    its ``R`` is singular and needs a floor (:func:`msrubber.simulation.vehicle.vehicle_lqr_gain`).
     """
     import control as ct
 

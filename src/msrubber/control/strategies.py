@@ -14,6 +14,7 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from ..parameter_sets.wang2021 import FIELD_RANGE_T, HINF_K, HINF_MEASURE
+from .laws import GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C, Law, LawConstants, law, law_names, paper_law_names
 from ..vehicle.quarter_car import MEASUREMENTS
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
@@ -115,8 +116,12 @@ class ActiveForce(Strategy):
         return 3, np.array([0.0, 0.0, B_lower, B_upper, 0.0, 0.0, 0.0]), gain_row(self.K, self.measure)
 
 
-#: the five strategies of the paper, by CLI name
-PAPER_STRATEGIES = ("passive-on", "passive-off", "skyhook", "hinf", "active")
+#: the five strategies of the paper, by CLI name (the built-in laws of the table; a registered law is in
+#: :data:`msrubber.control.laws.LAWS`)
+PAPER_STRATEGIES = paper_law_names()
+#: every built-in strategy by CLI name: the paper's five plus the ones engineers compare against
+ALL_STRATEGIES = law_names()
+ALL_STATES = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
 
 
 def paper_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
@@ -130,27 +135,11 @@ def paper_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = F
     ``B_lower`` [T] (0 T in the paper; docs S6); ``skyhook`` switches between ``B_lower`` and ``B_upper`` (or
     ``skyhook_field``).
     """
-    if name == "passive-on":
-        return ConstantField(B_upper if passive_field is None else float(passive_field), name="passive-on")
-    if name == "passive-off":
-        return ConstantField(float(B_lower), name="passive-off")
-    if name == "skyhook":
-        return SkyhookOnOff(B_upper if skyhook_field is None else float(skyhook_field), name="skyhook")
-    if name == "hinf":
-        return SemiActiveForce(tuple(np.ravel(K)), tuple(measure), force_mode, k_lin, name="hinf")
-    if name == "active":
-        return ActiveForce(tuple(np.ravel(K)), tuple(measure), active_stiffness)
-    raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(PAPER_STRATEGIES)}")
-
-
-#: every strategy by CLI name: the paper's five plus the ones engineers compare against
-ALL_STRATEGIES = PAPER_STRATEGIES + ("skyhook-continuous", "groundhook", "hybrid", "lqr")
-ALL_STATES = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
-#: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
-#: gain's body-velocity term, 2952 N s/m)
-SKYHOOK_C = 3000.0
-GROUNDHOOK_C = 1500.0
-HYBRID_ALPHA = 0.5
+    if name not in PAPER_STRATEGIES:
+        raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(PAPER_STRATEGIES)}")
+    return make_strategy(name, K=K, measure=measure, B_upper=B_upper, force_mode=force_mode, k_lin=k_lin,
+                         active_stiffness=active_stiffness, B_lower=B_lower, passive_field=passive_field,
+                         skyhook_field=skyhook_field)
 
 
 def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FIELD_RANGE_T[1],
@@ -158,32 +147,34 @@ def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FI
                   c_sky: float = SKYHOOK_C, c_ground: float = GROUNDHOOK_C, hybrid_alpha: float = HYBRID_ALPHA,
                   lqr_gain=None, B_lower: float = FIELD_RANGE_T[0], passive_field: float | None = None,
                   skyhook_field: float | None = None) -> Strategy:
-    """Any strategy of :data:`ALL_STRATEGIES` by name.
+    """Any strategy of the law table (:data:`msrubber.control.laws.LAWS`) by name, for the quarter car.
 
-    The new laws are desired forces that the inverse model turns into a field, like the H-infinity one
-    (with the same force law, ``force_mode``):
+    The desired-force laws turn their force into a field through the inverse model, like the H-infinity
+    one (with the same force law, ``force_mode``):
 
     * ``skyhook-continuous``: ``u = c_sky dz_s/dt`` (the body feels ``-c_sky dz_s/dt``);
     * ``groundhook``: ``u = -c_ground dz_t/dt`` (the wheel feels ``-c_ground dz_t/dt``);
     * ``hybrid``: ``hybrid_alpha`` times the skyhook force plus ``1 - hybrid_alpha`` times the groundhook one;
     * ``lqr``: ``u = -K_lqr x`` over the full state, ``lqr_gain`` from :func:`msrubber.control.lqr_gain`.
+
+    ``hinf`` and ``active`` use ``K`` on ``measure`` (default: the published gain on tire deflection and
+    body velocity).
     """
-    if name in PAPER_STRATEGIES:
-        return paper_strategy(name, K=K, measure=measure, B_upper=B_upper, force_mode=force_mode, k_lin=k_lin,
-                              active_stiffness=active_stiffness, B_lower=B_lower, passive_field=passive_field,
-                              skyhook_field=skyhook_field)
-    if name == "skyhook-continuous":
-        return SemiActiveForce((c_sky,), ("body-velocity",), force_mode, k_lin, name=name)
-    if name == "groundhook":
-        return SemiActiveForce((-c_ground,), ("wheel-velocity",), force_mode, k_lin, name=name)
-    if name == "hybrid":
-        a = float(hybrid_alpha)
-        if not 0 <= a <= 1:
-            raise ParameterError(f"hybrid_alpha = {a!r} must lie in [0, 1]")
-        return SemiActiveForce((a * c_sky, -(1 - a) * c_ground), ("body-velocity", "wheel-velocity"), force_mode, k_lin,
-                               name=name)
+    spec = law(name)
+    c = LawConstants(float(B_lower), float(B_upper), K, c_sky, c_ground, hybrid_alpha, passive_field, skyhook_field,
+                     lqr_gain)
+    if spec.code is Law.CONSTANT_FIELD:
+        return ConstantField(spec.field_of(c), name=name)
+    if spec.code is Law.SKYHOOK_ON_OFF:
+        return SkyhookOnOff(spec.field_of(c), name=name)
     if name == "lqr":
         if lqr_gain is None:
             raise ParameterError("the lqr strategy needs lqr_gain (see msrubber.control.lqr_gain)")
         return SemiActiveForce(tuple(-np.ravel(lqr_gain)), ALL_STATES, force_mode, k_lin, name=name)
-    raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(ALL_STRATEGIES)}")
+    if name in ("hinf", "active"):  # the gain on any measured outputs of the quarter car
+        gain, meas = tuple(np.ravel(K)), tuple(measure)
+    else:
+        gain, meas = tuple(spec.corner_gain(c)), spec.measure
+    if spec.code is Law.ACTIVE:
+        return ActiveForce(gain, meas, active_stiffness, name=name)
+    return SemiActiveForce(gain, meas, force_mode, k_lin, name=name)

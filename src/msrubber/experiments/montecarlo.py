@@ -109,7 +109,7 @@ class MonteCarloConfig:
             if model is None:
                 object.__setattr__(self, "lqr_K", tuple(default_lqr_gain()))
             else:
-                from ..vehicle_simulation import vehicle_lqr_gain
+                from ..simulation.vehicle import vehicle_lqr_gain
 
                 object.__setattr__(self, "lqr_K", tuple(map(tuple, vehicle_lqr_gain(model))))
         if not (math.isfinite(self.tau_B) and self.tau_B >= 0):
@@ -132,7 +132,7 @@ class MonteCarloConfig:
         if self.device_strategies:
             if model is None:
                 raise InputError("device_strategies need a half or full car (the quarter car has one device)")
-            from ..vehicle_simulation import VehicleSimulation
+            from ..simulation.vehicle import VehicleSimulation
 
             for s in self.strategies:  # names and mixtures (active, lqr act on the whole car) are checked now
                 VehicleSimulation(model, s, None, device_strategies=dict(self.device_strategies)).device_strategy_names()
@@ -269,7 +269,7 @@ def _simulate_realisation(cfg: dict, key: tuple, timings: dict | None = None) ->
     speed = cfg["speed_kmh"] / 3.6
     roads = (random_road(cfg["gq"], speed, duration=cfg["duration"], dt=cfg["dt"], seed=seed),)
     if "vehicle" in cfg and sims[0][1].model.type == "full":
-        from ..vehicle_simulation import track_width
+        from ..simulation.vehicle import track_width
 
         roads = random_road_pair(cfg["gq"], speed, cfg["duration"], cfg["dt"], seed, cfg["tracks"],
                                  track_width=track_width(sims[0][1].model))

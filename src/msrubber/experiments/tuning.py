@@ -265,7 +265,7 @@ def _roads(setup_json: str) -> tuple:
     for i in range(int(s["realizations"]) + int(s.get("extra", 0))):
         seed = task_seed(s["seed"], i)
         if model is not None and model.type == "full":
-            from ..vehicle_simulation import track_width
+            from ..simulation.vehicle import track_width
 
             out.append(random_road_pair(s["gq"], speed, s["duration"], s["dt"], seed, s["tracks"],
                                         track_width=track_width(model)))

@@ -10,10 +10,11 @@ and Newton corrections ``dq = -S^-1 R`` with ``q += dq``, ``v += 2/dt dq``, ``a 
 conserves energy exactly for undamped linear systems.
 
 :func:`newmark_kinematics`, :func:`newmark_acceleration`, :func:`newmark_update` and
-:func:`newmark_correct` are compiled so that the kernels (the quarter car's,
-:mod:`msrubber.simulation_kernel`, and every vehicle's, :mod:`msrubber.vehicle_kernel`) use these
-formulas and no copies of them; :func:`solve_newmark` is a general, plain
-driver for any residual (used for tests and small systems).
+:func:`newmark_correct` are compiled. The one engine (:mod:`msrubber.simulation.engine`) recovers each
+step's velocity and acceleration with :func:`newmark_update`; its step matrix ``c4 M + c2 C + K`` and
+right-hand side are the same two relations substituted into the equations of motion (written out in
+its ``_linear_rhs``, the one place where they are). :func:`solve_newmark` is a general, plain driver for
+any residual (used for tests and small systems).
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
 """The safeguarded Newton step of the simulation kernels (Eq. 47 with a bracket).
 
-A step of either kernel reduces to a scalar equation ``r(x) = 0`` when one device carries the
+A step of the engine reduces to a scalar equation ``r(x) = 0`` when one device carries the
 nonlinearity (the quarter car's suspension deflection, a one-device vehicle's device deflection). ``r``
 is strictly increasing there: every branch of the rubber has a positive tangent. Newton alone can cycle
 at the kinks of the friction law, so the kernels keep a bracket ``lo < root < hi`` from the signs of the
 residuals seen, and take a bisection step whenever Newton would leave it (Dekker's safeguard). The
-quarter-car kernel (:mod:`msrubber.simulation_kernel`) and the vehicle kernel
-(:mod:`msrubber.vehicle_kernel`) both call :func:`safeguarded_step`, so that the rule is written once.
+one engine (:mod:`msrubber.simulation.engine`) calls :func:`safeguarded_step` for every one-device vehicle,
+and the rule is written once.
 """
 
 from __future__ import annotations

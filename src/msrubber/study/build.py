@@ -160,14 +160,14 @@ def lqr_gain_for(vehicle="quarter", alpha: float = wang2021.HINF_ALPHA, beta: fl
                  rho: float = 1.0):
     """The ``lqr`` strategy's state feedback: on the quarter car's full state with the H-infinity weights
     (``rho`` weighs the control, :func:`~msrubber.control.lqr_gain`), or on a vehicle's [q, q']
-    (:func:`~msrubber.vehicle_simulation.vehicle_lqr_gain`)."""
+    (:func:`~msrubber.simulation.vehicle.vehicle_lqr_gain`)."""
     if isinstance(vehicle, str) and vehicle == "quarter":
         from ..control import lqr_gain
         from ..vehicle import hinf_plant_matrices
 
         return lqr_gain(LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=ALL_STATES)), rho=rho).ravel()
     from ..vehicle.model import load_vehicle
-    from ..vehicle_simulation import vehicle_lqr_gain
+    from ..simulation.vehicle import vehicle_lqr_gain
 
     return vehicle_lqr_gain(load_vehicle(vehicle), alpha=alpha, beta=beta, rho=rho)
 
@@ -188,7 +188,7 @@ def build_road(road, model=None) -> tuple[RoadProfile, RoadProfile | None, float
         speed = (wang2021.RANDOM_ROAD["speed_kmh"] if road.speed_kmh is None else road.speed_kmh) / 3.6
         duration = road.duration or wang2021.RANDOM_ROAD["duration"]
         if full:
-            from ..vehicle_simulation import track_width
+            from ..simulation.vehicle import track_width
 
             left, right = random_road_pair(road.gq, speed, duration, road.dt, road.seed, road.tracks,
                                            track_width=track_width(model))
@@ -233,7 +233,7 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
                      setup: ControlSetup = ControlSetup(), speed: float = 25.0, right: RoadProfile | None = None,
                      integrator=None, device=WANG2021_DEVICE):
     """One simulation: the quarter-car fast path (:class:`~msrubber.simulation.Simulation`) for the
-    paper's car, else a :class:`~msrubber.vehicle_simulation.VehicleSimulation`."""
+    paper's car, else a :class:`~msrubber.simulation.vehicle.VehicleSimulation`."""
     from ..simulation import IntegratorOptions, Simulation
 
     integ = integrator or IntegratorOptions()
@@ -247,7 +247,7 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
                               lqr_gain=setup.lqr_K, **setup.constants)
         return Simulation(strat, road, material=material, device=device, inverse_method=setup.inverse_method,
                           inverse_options=setup.inverse_options, integrator=integ, actuator=setup.actuator)
-    from ..vehicle_simulation import VehicleSimulation
+    from ..simulation.vehicle import VehicleSimulation
 
     return VehicleSimulation(vehicle, strategy, road, speed=speed, right_road=right, material=material,
                              gain=setup.K, lqr_gain=setup.lqr_K, force_mode=setup.force_mode,

@@ -331,7 +331,7 @@ def vehicle_hinf_plant(model: VehicleModel, alpha: float = 4.0, beta: float = 10
     ``-L^T u`` like the rubber's. Performance ``z``: the body's heave (and pitch, roll) accelerations,
     ``alpha`` times each suspension deflection and ``beta`` times each tire deflection. Measurements ``y``:
     (tire deflection, body velocity) at every corner, the sensors of
-    :func:`msrubber.vehicle_simulation.vehicle_sensors`. The rubber's linearised stiffness ``k_lin``
+    :func:`msrubber.simulation.vehicle.vehicle_sensors`. The rubber's linearised stiffness ``k_lin``
     [N/m] per device (Eq. 30) is part of the design model's suspension, as in the quarter car's.
     """
     n, m, p = model.n_dof, model.n_devices, model.n_tires

@@ -1,4 +1,4 @@
-"""One object that combines material, vehicle, device, strategy, road and integrator.
+"""The paper's quarter car under a strategy object: a front end of the one engine (:mod:`.engine`).
 
 >>> from msrubber.simulation import Simulation
 >>> from msrubber.roads import bump_road
@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -17,53 +18,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .control.strategies import ActiveForce, Strategy
-from .exceptions import ConvergenceError, InputError
-from .inverse.solver import InverseOptions, _method_code
-from .materials.model import MSRubber
-from .parameter_sets import DEFAULT_MAXWELL, get_parameter_set
-from .roads import RoadProfile
-from .simulation_kernel import METRIC_LAYOUT, run_metrics, run_quarter_car, simulate_metrics
-from .vehicle import WANG2021_DEVICE, WANG2021_QUARTER_CAR, MSRubberDevice, QuarterCarParameters
-from .vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
-from .vehicle.comfort import _wk_design
+from .._io import atomic_write_text
+from ..control.strategies import ActiveForce, Strategy
+from ..exceptions import ConvergenceError, InputError
+from ..inverse.solver import InverseOptions, _method_code
+from ..materials.model import MSRubber
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set
+from ..roads import RoadProfile
+from ..vehicle import WANG2021_DEVICE, WANG2021_QUARTER_CAR, MSRubberDevice, QuarterCarParameters
+from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
+from ..vehicle.comfort import _wk_design
+from ..vehicle.model import VehicleModel, quarter_vehicle
+from .engine import KernelRun, KernelStatus, run_and_measure, run_vehicle
+from ..control.laws import Law
+from .metrics import metric_parameters, metrics_dict, run_metrics
+from .options import IntegratorOptions
+from .vehicle import LawArrays, engine_arguments, start_position
 
 __all__ = ["IntegratorOptions", "Simulation", "SimulationResult", "TIME_SERIES_COLUMNS", "METRICS"]
 
 TIME_SERIES_COLUMNS = ("time_s", "road_m", "body_acceleration_m_s2", "suspension_deflection_m", "tire_deflection_m",
                        "field_T", "rubber_force_N", "desired_force_N")
 METRICS = ("body_acceleration", "suspension_deflection", "tire_deflection")
-
-
-@dataclass(frozen=True)
-class IntegratorOptions:
-    """Newmark average acceleration with Newton (Eqs. 39-47).
-
-    Attributes
-    ----------
-    newton_tol : float
-        Residual tolerance [N] (the paper: 1e-3 N).
-    newton_max : int
-        Newton iterations per step before :class:`~msrubber.exceptions.ConvergenceError`.
-    tangent : {"analytic", "fd"}
-        Rubber tangent from the material kernel, or by finite differences (the paper's choice).
-    paper_start : bool
-        Use Eq. (39) (equilibrium with the new load and the old state) as the start acceleration of each
-        step instead of the converged acceleration of the previous step (docs S2).
-    """
-
-    newton_tol: float = 1e-3
-    newton_max: int = 30
-    tangent: str = "analytic"
-    paper_start: bool = False
-
-    def __post_init__(self):
-        if not (self.newton_tol > 0 and math.isfinite(self.newton_tol)):
-            raise InputError(f"newton_tol = {self.newton_tol!r} N must be > 0")
-        if int(self.newton_max) < 1:
-            raise InputError(f"newton_max = {self.newton_max!r} must be >= 1")
-        if self.tangent not in ("analytic", "fd"):
-            raise InputError(f"tangent = {self.tangent!r}; choose 'analytic' or 'fd'")
 
 
 @dataclass(frozen=True)
@@ -83,19 +59,30 @@ class SimulationResult:
     compute_time_s: float
     road_kind: str = ""
     meta: dict = field(default_factory=dict)
+    model: VehicleModel | None = None  #: the quarter car as the engine ran it (q = [z_s, z_t])
+    q: np.ndarray | None = None  #: displacements [z_s, z_t] [m]
+    a: np.ndarray | None = None  #: accelerations [m/s^2]
 
     @functools.cached_property
     def metrics(self) -> dict[str, float]:
-        """Every metric of the run (keys of :data:`~msrubber.simulation_kernel.METRIC_LAYOUT`), computed
-        once, by the same compiled function as Monte Carlo uses."""
+        """Every metric of the run (:mod:`msrubber.simulation.metrics`; a quarter car has no rotations or
+        seat of its own), computed once, by the same compiled function as Monte Carlo uses."""
         dt = float(self.time_s[1] - self.time_s[0])
-        car = self.meta.get("car") or {"k_t": math.nan, "m_s": 1.0, "m_t": 1.0}
+        model, q, a = self.model, self.q, self.a
+        if model is None or q is None or a is None:  # a result built from its series: the quarter car's q and a
+            car = self.meta.get("car") or {"k_t": WANG2021_QUARTER_CAR.k_t, "m_s": WANG2021_QUARTER_CAR.m_s,
+                                           "m_t": WANG2021_QUARTER_CAR.m_t}
+            model = quarter_vehicle(car["m_s"], car["m_t"], car["k_t"])
+            wheel = self.tire_deflection + self.road_m
+            q = np.column_stack([self.suspension_deflection + wheel, wheel])
+            a = np.column_stack([self.body_acceleration, np.zeros_like(self.body_acceleration)])
         act = self.meta.get("actuator_model") or IDEAL_ACTUATOR
-        mp = _metric_parameters(car["k_t"], car["m_s"], car["m_t"], act, counts=self.strategy != "active")
-        values = run_metrics(np.ascontiguousarray(self.body_acceleration), np.ascontiguousarray(self.suspension_deflection),
-                             np.ascontiguousarray(self.tire_deflection), np.ascontiguousarray(self.field_T), dt, mp,
-                             *_wk_design(dt))
-        return dict(zip(METRIC_LAYOUT, (float(v) for v in values)))
+        mp = metric_parameters(model.body_dofs, (0.0, 0.0), act, counts=self.strategy != "active")
+        f = np.ascontiguousarray
+        flat, corners = run_metrics(f(q), f(a), f(self.field_T.reshape(-1, 1)), f(self.road_m.reshape(-1, 1)), dt,
+                                    model.L, model.T, model.k_tire, model.static_load, mp, _wk_design(dt),
+                                    _wk_design(dt, "We"))
+        return {k: v for k, v in metrics_dict(model, flat, corners).items() if k != "corners"}
 
     @property
     def rms(self) -> dict[str, float]:
@@ -125,8 +112,6 @@ class SimulationResult:
 
     def to_csv(self, path) -> None:
         """Write the time series (atomically)."""
-        from ._io import atomic_write_text
-
         cols = self.columns()
         lines = [",".join(cols)]
         arr = np.column_stack(list(cols.values()))
@@ -152,11 +137,6 @@ class SimulationResult:
                 "coil_energy_J": self.coil_energy, "mean_coil_power_W": self.coil_energy / duration,
                 "compute_time_s": self.compute_time_s, "newton_iterations": self.newton_iterations,
                 "steps": int(self.time_s.size - 1), **meta}
-
-
-def _metric_parameters(k_t, m_s, m_t, actuator: FieldActuator, counts: bool) -> np.ndarray:
-    """The ``mp`` vector of :func:`~msrubber.simulation_kernel.run_metrics`."""
-    return np.array([k_t, m_s, m_t, actuator.resistance, actuator.tesla_per_ampere, 1.0 if counts else 0.0])
 
 
 def rms_of(metrics: dict) -> dict[str, float]:
@@ -226,28 +206,40 @@ class Simulation:
             raise InputError(f"road time step dt = {dt!r} s must be > 0")
         return zg, dt
 
+    def _model(self) -> VehicleModel:
+        """The quarter car in the engine's form (q = [z_s, z_t]); for the active law the suspension is the
+        strategy's linear spring and the car's damper."""
+        device = self.device
+        if isinstance(self.strategy, ActiveForce):
+            device = dataclasses.replace(device, parallel_stiffness=float(self.strategy.suspension_stiffness),
+                                         damping=float(self.car.c_s))
+        return quarter_vehicle(self.car.m_s, self.car.m_t, self.car.k_t, device, source=self.car.source)
+
+    def _laws(self) -> LawArrays:
+        """The strategy as the engine's law arrays. Its gain row ``Kc`` is over the extended state
+        ``x = [z_s - z_t, z_t - z_g, dz_s/dt, dz_t/dt]`` (Eq. 26), one output ``y = Kc x`` with gain 1."""
+        opts = self.inverse_options
+        code, sp, Kc = self.strategy.kernel_spec(opts.B_lower, opts.B_upper)
+        Kc = np.asarray(Kc, dtype=float)
+        Cq = np.array([[Kc[0], Kc[1] - Kc[0]]])
+        Cv = np.array([[Kc[2], Kc[3]]])
+        Cz = np.array([[-Kc[1]]])
+        return LawArrays(np.array([int(code)]), np.array([sp[0]]), np.array([sp[1]]), np.array([sp[4]]), float(sp[5]),
+                         np.ones((1, 1)), Cq, Cv, Cz)
+
     def _kernel_arguments(self, dt: float) -> tuple:
-        """Every argument of the compiled run after the road samples (built once per simulation)."""
+        """The quarter car, its law arrays and every engine argument after the road (built once per
+        simulation and step)."""
         key = (dt, id(self.strategy), id(self.material), id(self.car), id(self.device), self.inverse_method,
                id(self.inverse_options), id(self.integrator), id(self.actuator))
         cached = getattr(self, "_args_cache", None)
         if cached is not None and cached[0] == key:
             return cached[1]
-        active = isinstance(self.strategy, ActiveForce)
-        ks = self.strategy.suspension_stiffness if active else self.device.parallel_stiffness
-        cs = self.car.c_s if active else self.device.damping
-        veh = np.array([self.car.m_s, self.car.m_t, ks, cs, self.car.k_t, self.device.force_per_stress,
-                        self.device.strain_per_deflection])
-        opts = self.inverse_options
-        code, sp, Kc = self.strategy.kernel_spec(opts.B_lower, opts.B_upper)
-        p, G, eta, exact = self.material.kernel_arguments
-        state0 = np.array(self.material.initial_state().vector)
-        integ = self.integrator
-        args = (dt, veh, code, sp, np.ascontiguousarray(Kc, dtype=float), p, G, eta, exact, state0,
-                _method_code(self.inverse_method), opts.tol, int(opts.n_grid), integ.newton_tol, int(integ.newton_max),
-                integ.tangent == "fd", bool(integ.paper_start), float(self.actuator.tau_B), self.actuator.kernel_slew)
-        self._args_cache = (key, args)
-        return args
+        model = self._model()
+        args = engine_arguments(model, self._laws(), self.material, self.inverse_method, self.inverse_options,
+                                self.integrator, self.actuator, dt)
+        self._args_cache = (key, (model, args))
+        return model, args
 
     def _failure(self, fail_k, fail_res, dt) -> ConvergenceError:
         integ = self.integrator
@@ -258,38 +250,42 @@ class Simulation:
     def measure(self, road: RoadProfile | None = None) -> dict[str, float]:
         """The metrics of a run on ``road`` (default: this simulation's road), without time series.
 
-        One compiled call does the simulation and every metric (:data:`~msrubber.simulation_kernel.METRIC_LAYOUT`,
-        the same numbers as :attr:`SimulationResult.metrics`); Monte Carlo calls this once per road.
+        One compiled call does the simulation and every metric (:mod:`msrubber.simulation.metrics`, the
+        same numbers as :attr:`SimulationResult.metrics`); Monte Carlo calls this once per road.
         """
         zg, dt = self._road_samples(road if road is not None else self.road)
-        args = self._kernel_arguments(dt)
-        mp = _metric_parameters(self.car.k_t, self.car.m_s, self.car.m_t, self.actuator,
-                                counts=not isinstance(self.strategy, ActiveForce))
-        values, _, status, fail_k, fail_res = simulate_metrics(zg, *args, mp, *_wk_design(dt))
+        model, args = self._kernel_arguments(dt)
+        zg2 = zg.reshape(-1, 1)
+        mp = metric_parameters(model.body_dofs, (0.0, 0.0), self.actuator,
+                               counts=not isinstance(self.strategy, ActiveForce))
+        flat, corners, _, status, fail_k, fail_res = run_and_measure(
+            zg2, *args, start_position(model, zg2), mp, model.static_load, _wk_design(dt), _wk_design(dt, "We"))
         if status != 0:
             raise self._failure(fail_k, fail_res, dt)
-        return dict(zip(METRIC_LAYOUT, values.tolist()))
+        return {k: v for k, v in metrics_dict(model, flat, corners).items() if k != "corners"}
 
     def run(self) -> SimulationResult:
         """Integrate; raises :class:`ConvergenceError` (naming the time and residual) if Newton fails."""
         road = self.road
         zg, dt = self._road_samples(road)
-        args = self._kernel_arguments(dt)
-        integ = self.integrator
-        if run_quarter_car not in _WARM:  # compile (or load from the cache) outside the timed run
-            run_quarter_car(zg[:2], *args)
-            _WARM.add(run_quarter_car)
+        model, args = self._kernel_arguments(dt)
+        zg2 = zg.reshape(-1, 1)
+        q0 = start_position(model, zg2)
+        if run_vehicle not in _WARM:  # compile (or load from the cache) outside the timed run
+            run_vehicle(zg2[:2], *args, q0)
+            _WARM.add(run_vehicle)
         t0 = time.perf_counter()
-        Q, V, A, B, Fr, Fd, iters, status, fail_k, fail_res = run_quarter_car(zg, *args)
+        out = KernelRun.of(run_vehicle(zg2, *args, q0))
         elapsed = time.perf_counter() - t0
-        if status != 0:
-            raise self._failure(fail_k, fail_res, dt)
-        body_acc = A[:, 0] + A[:, 1]
+        if out.status is not KernelStatus.OK:
+            raise self._failure(out.fail_step, out.fail_residual, dt)
+        Q = out.q
         return SimulationResult(
-            strategy=self.strategy.name, time_s=road.time_s, road_m=zg, body_acceleration=body_acc,
-            suspension_deflection=Q[:, 1], tire_deflection=Q[:, 0] - zg, field_T=B, rubber_force=Fr,
-            desired_force=Fd, newton_iterations=int(iters.sum()), compute_time_s=elapsed, road_kind=road.kind,
+            strategy=self.strategy.name, time_s=road.time_s, road_m=zg, body_acceleration=out.a[:, 0],
+            suspension_deflection=Q @ model.L[0], tire_deflection=Q @ model.T[0] - zg, field_T=out.field[:, 0],
+            rubber_force=out.force[:, 0], desired_force=out.desired_force[:, 0],
+            newton_iterations=int(out.iterations.sum()), compute_time_s=elapsed, road_kind=road.kind,
             meta={"dt_s": dt, "road": road.description, "actuator": {"tau_B_s": self.actuator.tau_B,
                   "slew_rate_T_s": self.actuator.slew_rate}, "actuator_model": self.actuator,
                   "car": {"k_t": self.car.k_t, "m_s": self.car.m_s, "m_t": self.car.m_t}},
-        )
+            model=model, q=Q, a=out.a)

@@ -1,0 +1,236 @@
+"""The control laws: one table of names, kernel codes, measured outputs, constants and gains.
+
+Every front end (the CLI's choices, :func:`msrubber.control.strategies.make_strategy`, the vehicle
+simulation, Monte Carlo, tuning, studies) reads the laws from :data:`LAWS`; the engine
+(:mod:`msrubber.simulation.engine`) knows only the four :class:`Law` codes. A new strategy is one
+:class:`LawSpec` given to :func:`register_law` (docs/guide/architecture.md shows one).
+
+A law is per corner: every device runs it on its own corner's measured outputs (the names of
+:data:`SENSORS`), with a per-corner gain computed from the run's :class:`LawConstants`. Laws marked
+``whole_vehicle`` (``active``, ``lqr``) act on the whole car and cannot be mixed with others.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterator, Sequence
+
+import numpy as np
+
+from ..exceptions import ParameterError
+
+__all__ = ["Law", "LawSpec", "LawConstants", "LAWS", "register_law", "unregister_law", "law", "law_names",
+           "paper_law_names", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
+
+#: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
+#: gain's body-velocity term, 2952 N s/m) and of the hybrid law's share [-]
+SKYHOOK_C = 3000.0
+GROUNDHOOK_C = 1500.0
+HYBRID_ALPHA = 0.5
+
+
+class Law(enum.IntEnum):
+    """What the engine does for a device at each step (its ``codes[i]``)."""
+
+    CONSTANT_FIELD = 0  #: a fixed field
+    SKYHOOK_ON_OFF = 1  #: the on field when the body velocity and the deflection have one sign, else the lowest
+    SEMI_ACTIVE_FORCE = 2  #: a desired force u = G y through the inverse model
+    ACTIVE = 3  #: the ideal actuator F = G y (a linear system, solved exactly; every device or none)
+
+
+#: the measured outputs of a corner, by name: over the corner's device (deflection and its body point) and
+#: its wheel (``msrubber.simulation.vehicle.vehicle_sensors`` builds their rows)
+SENSORS = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
+
+
+@dataclass(frozen=True)
+class LawConstants:
+    """The numbers that the laws read [SI units]: the field range and the tunable constants.
+
+    ``gain`` is the H-infinity gain on (tire deflection, body velocity) of one corner [N/m, N s/m], or
+    None for the published one (the caller substitutes it); ``lqr_gain`` the full state feedback.
+    """
+
+    B_lower: float
+    B_upper: float
+    gain: object = None
+    c_sky: float = SKYHOOK_C
+    c_ground: float = GROUNDHOOK_C
+    hybrid_alpha: float = HYBRID_ALPHA
+    passive_field: float | None = None
+    skyhook_field: float | None = None
+    lqr_gain: object = None
+
+
+@dataclass(frozen=True)
+class LawSpec:
+    """One control law.
+
+    Attributes
+    ----------
+    name : str
+        The CLI name (``--strategy``).
+    code : Law
+        What the engine does.
+    description : str
+        One line for ``--help`` and the docs.
+    measure : tuple of str
+        Measured outputs of each corner (:data:`SENSORS`), for the desired-force and active laws.
+    gain : callable, optional
+        ``gain(constants) -> sequence`` of one gain per measured output [N per unit]: the desired force
+        ``u = gain . y`` of each corner.
+    field : callable, optional
+        ``field(constants) -> float`` [T]: the constant field, or the on field of the on-off law.
+    constants : tuple of str
+        The :class:`LawConstants` fields that the law reads (tuning and studies offer them).
+    whole_vehicle : bool
+        The law acts on the whole car (every device or none).
+    paper : bool
+        One of the five strategies of Wang et al. (2021), Sec. 4.
+    """
+
+    name: str
+    code: Law
+    description: str
+    measure: tuple = ()
+    gain: Callable | None = None
+    field: Callable | None = None
+    constants: tuple = ()
+    whole_vehicle: bool = False
+    paper: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name or self.name != self.name.strip().lower() or " " in self.name:
+            raise ParameterError(f"law name {self.name!r} must be a lower-case word (hyphens allowed)")
+        object.__setattr__(self, "code", Law(self.code))
+        unknown = [s for s in self.measure if s not in SENSORS]
+        if unknown:
+            raise ParameterError(f"law {self.name!r}: unknown measured output {unknown[0]!r}; choose from "
+                                 f"{', '.join(SENSORS)}")
+        if self.code in (Law.CONSTANT_FIELD, Law.SKYHOOK_ON_OFF) and self.field is None:
+            raise ParameterError(f"law {self.name!r}: a {self.code.name.lower()} law needs field(constants)")
+        if self.code is Law.SEMI_ACTIVE_FORCE and self.name != "lqr" and (self.gain is None or not self.measure):
+            raise ParameterError(f"law {self.name!r}: a desired-force law needs measure and gain(constants)")
+
+    def corner_gain(self, constants: LawConstants) -> np.ndarray:
+        """The gain of one corner on :attr:`measure` (checked: finite, one per output)."""
+        g = np.asarray(self.gain(constants), dtype=float).ravel()
+        if g.size != len(self.measure) or not np.all(np.isfinite(g)):
+            raise ParameterError(f"law {self.name!r}: its gain {g.tolist()} must be {len(self.measure)} finite numbers")
+        return g
+
+    def field_of(self, constants: LawConstants) -> float:
+        B = float(self.field(constants))
+        if not math.isfinite(B):
+            raise ParameterError(f"law {self.name!r}: field {B!r} T is not finite")
+        return B
+
+
+#: every law, by name, in the order of the CLI's choices
+LAWS: dict[str, LawSpec] = {}
+
+
+def register_law(spec: LawSpec, replace: bool = False) -> LawSpec:
+    """Add a law to :data:`LAWS` (every front end offers it from then on)."""
+    if not isinstance(spec, LawSpec):
+        raise ParameterError(f"register_law needs a LawSpec, got {type(spec).__name__}")
+    if spec.name in LAWS and not replace:
+        raise ParameterError(f"a law named {spec.name!r} exists; pass replace=True to replace it")
+    LAWS[spec.name] = spec
+    return spec
+
+
+def unregister_law(name: str) -> None:
+    """Remove a law that :func:`register_law` added (the built-in ones cannot be removed)."""
+    if name in _BUILTIN:
+        raise ParameterError(f"{name!r} is a built-in law")
+    LAWS.pop(name, None)
+
+
+def law(name: str) -> LawSpec:
+    """The law named ``name``, with a clear error for an unknown one."""
+    try:
+        return LAWS[name]
+    except (KeyError, TypeError):
+        raise ParameterError(f"unknown strategy {name!r}; choose from {', '.join(LAWS)}") from None
+
+
+class LawNames(Sequence):
+    """The names of :data:`LAWS` as a live sequence (for ``click.Choice``: a law registered after the CLI
+    was imported is offered too). ``paper=True``: the paper's five only."""
+
+    def __init__(self, paper: bool = False):
+        self.paper = paper
+
+    def _names(self) -> list:
+        return [k for k, v in LAWS.items() if v.paper or not self.paper]
+
+    def __getitem__(self, i):
+        return self._names()[i]
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+    def __contains__(self, name) -> bool:
+        return name in self._names()
+
+    def __repr__(self) -> str:
+        return repr(tuple(self._names()))
+
+
+def law_names() -> tuple:
+    """Every law's name, in table order."""
+    return tuple(LAWS)
+
+
+def paper_law_names() -> tuple:
+    """The paper's five strategies, in the order of its tables."""
+    return tuple(k for k, v in LAWS.items() if v.paper)
+
+
+def _upper_or(value):
+    return lambda c: c.B_upper if getattr(c, value) is None else float(getattr(c, value))
+
+
+def _hinf_gain(c: LawConstants):
+    if c.gain is None:
+        raise ParameterError("the hinf and active laws need a gain (the caller gives the published one)")
+    return c.gain
+
+
+def _hybrid_gain(c: LawConstants):
+    a = float(c.hybrid_alpha)
+    if not 0 <= a <= 1:
+        raise ParameterError(f"hybrid_alpha = {a!r} must lie in [0, 1]")
+    return (a * c.c_sky, -(1 - a) * c.c_ground)
+
+
+_TD_BV = ("tire-deflection", "body-velocity")
+for _spec in (
+    LawSpec("passive-on", Law.CONSTANT_FIELD, "the field held at the top of its range (or passive_field)",
+            field=_upper_or("passive_field"), constants=("passive_field",), paper=True),
+    LawSpec("passive-off", Law.CONSTANT_FIELD, "the field held at the bottom of its range (0 T in the paper)",
+            field=lambda c: float(c.B_lower), paper=True),
+    LawSpec("skyhook", Law.SKYHOOK_ON_OFF, "on-off skyhook, Eq. (31): the on field when dz_s/dt (z_s - z_t) > 0",
+            field=_upper_or("skyhook_field"), constants=("skyhook_field",), paper=True),
+    LawSpec("hinf", Law.SEMI_ACTIVE_FORCE, "H-infinity static output feedback through the inverse model (Fig. 9)",
+            measure=_TD_BV, gain=_hinf_gain, paper=True),
+    LawSpec("active", Law.ACTIVE, "the ideal active suspension u = K y on the linearised rubber (Eq. 30)",
+            measure=_TD_BV, gain=_hinf_gain, whole_vehicle=True, paper=True),
+    LawSpec("skyhook-continuous", Law.SEMI_ACTIVE_FORCE, "continuous skyhook u = c_sky dz_s/dt",
+            measure=("body-velocity",), gain=lambda c: (c.c_sky,), constants=("c_sky",)),
+    LawSpec("groundhook", Law.SEMI_ACTIVE_FORCE, "groundhook u = -c_ground dz_t/dt",
+            measure=("wheel-velocity",), gain=lambda c: (-c.c_ground,), constants=("c_ground",)),
+    LawSpec("hybrid", Law.SEMI_ACTIVE_FORCE, "alpha times skyhook plus 1 - alpha times groundhook",
+            measure=("body-velocity", "wheel-velocity"), gain=_hybrid_gain,
+            constants=("c_sky", "c_ground", "hybrid_alpha")),
+    LawSpec("lqr", Law.SEMI_ACTIVE_FORCE, "LQR state feedback u = -K [q, q'] through the inverse model",
+            whole_vehicle=True),
+):
+    LAWS[_spec.name] = _spec
+_BUILTIN = frozenset(LAWS)

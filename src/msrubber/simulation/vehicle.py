@@ -1,0 +1,539 @@
+"""Any vehicle on a road under a strategy: one object that combines vehicle, material, strategy, road and
+integrator, over the one engine (:mod:`msrubber.simulation.engine`).
+
+>>> from msrubber.simulation.vehicle import VehicleSimulation
+>>> from msrubber.roads import bump_road
+>>> res = VehicleSimulation("half", "passive-off", bump_road(duration=0.5)).run()
+>>> sorted(res.corners)
+['front', 'rear']
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Mapping, NamedTuple
+
+import numpy as np
+
+from ..control import LTIPlant, lqr_gain
+from ..exceptions import ConvergenceError, InputError, ParameterError
+from ..inverse.solver import InverseOptions, _method_code
+from ..materials.model import MSRubber
+from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
+from ..roads import RoadProfile
+from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
+from ..vehicle.comfort import _wk_design
+from ..vehicle.device import EQ30_MODULUS
+from ..vehicle.model import VehicleModel, load_vehicle, vehicle_hinf_plant
+from .engine import KernelRun, KernelStatus, run_and_measure, run_vehicle
+from ..control.laws import GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SKYHOOK_C, Law, LawConstants, law
+from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict, run_metrics
+from .options import IntegratorOptions
+
+__all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "start_position", "road_inputs", "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS",
+           "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
+
+
+def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3, alpha: float = 4.0, beta: float = 10.0,
+                     rho: float = 1.0):
+    """LQR state feedback ``u = -K [q, q']`` on the vehicle plant with the H-infinity design's weights.
+
+    The road states are not measured, so their columns are dropped. When the device forces have a
+    combination that no body acceleration sees (a full car's warp), the control weight is singular and
+    gets a floor of ``r_floor`` times its largest eigenvalue (docs/interpretations.md V2).
+    """
+    plant = LTIPlant(**vehicle_hinf_plant(model, alpha=alpha, beta=beta))
+    R = rho * plant.Dzu.T @ plant.Dzu
+    ev = np.linalg.eigvalsh(R)
+    floor = r_floor if ev[0] < 1e-9 * ev[-1] else 0.0
+    return lqr_gain(plant, rho=rho, r_floor=floor)[:, :2 * model.n_dof]
+
+
+def track_width(model: VehicleModel) -> float:
+    """Distance between the left and right tracks [m] (the front axle's; 0 without two tracks)."""
+    if "roll" not in model.body_dofs:
+        return 0.0
+    col = model.body_dofs["roll"]
+    return float(abs(model.body_rows[0, col] - model.body_rows[1, col]))
+
+#: Wang et al. (2021), Sec. 3.2: the published gain on (tire deflection, body velocity) [N/m, N s/m]
+PAPER_K = wang2021.HINF_K
+SENSORS = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
+
+
+def vehicle_sensors(model: VehicleModel, measure=("tire-deflection", "body-velocity")):
+    """Sensor matrices over the kernel's state: ``y = Cq q + Cv v + Cz z_g``, one block per corner in the
+    order of ``measure`` (corner-major: all of corner 1, then corner 2, ...)."""
+    n, p = model.n_dof, model.n_tires
+    rows_q, rows_v, rows_z = [], [], []
+    for i in range(model.n_devices):
+        wheel = int(np.argmax(model.T[i]))
+        for mname in measure:
+            cq, cv, cz = np.zeros(n), np.zeros(n), np.zeros(p)
+            if mname == "suspension-deflection":
+                cq = model.L[i].copy()
+            elif mname == "tire-deflection":
+                cq = model.T[i].copy()
+                cz[i] = -1.0
+            elif mname == "body-velocity":
+                cv = model.body_rows[i].copy()
+            elif mname == "wheel-velocity":
+                cv[wheel] = 1.0
+            else:
+                raise ParameterError(f"unknown measured output {mname!r}; choose from {', '.join(SENSORS)}")
+            rows_q.append(cq)
+            rows_v.append(cv)
+            rows_z.append(cz)
+    return np.array(rows_q), np.array(rows_v), np.array(rows_z)
+
+
+def _decentralised(per_corner, m):
+    """The same corner gain at every corner: a block-diagonal (m x m len(per_corner)) gain."""
+    k = np.asarray(per_corner, dtype=float).ravel()
+    G = np.zeros((m, m * k.size))
+    for i in range(m):
+        G[i, i * k.size:(i + 1) * k.size] = k
+    return G
+
+
+def road_inputs(model: VehicleModel, left: RoadProfile, speed: float, right: RoadProfile | None = None) -> np.ndarray:
+    """Road elevation under every tire [m], shape (steps, tires): the front axle on the profile, each
+    axle behind it on the same profile delayed by its distance / ``speed`` [m/s]; right-hand tires on
+    ``right`` (default: the same as the left). A random road is periodic (FFT), so a delay wraps
+    around it; other profiles hold their first sample before they start."""
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed = {speed!r} m/s must be > 0")
+    t = left.time_s
+    tracks = (left, right if right is not None else left)
+    if tracks[1].time_s.size != t.size or abs(tracks[1].dt - left.dt) > 1e-12:
+        raise InputError("the right-hand road must have the left one's time grid")
+    front = float(np.max(model.tire_x))
+    out = np.empty((t.size, model.n_tires))
+    for j in range(model.n_tires):
+        prof = tracks[int(model.tire_track[j])]
+        delay = (front - model.tire_x[j]) / speed
+        if delay == 0.0:
+            out[:, j] = prof.elevation_m
+        elif prof.kind == "random":
+            period = t[-1] - t[0]
+            out[:, j] = np.interp(np.mod(t - delay, period), t, prof.elevation_m)
+        else:
+            out[:, j] = np.interp(t - delay, t, prof.elevation_m, left=prof.elevation_m[0])
+    return out
+
+
+class LawArrays(NamedTuple):
+    """Each device's law as the engine reads it (:func:`msrubber.simulation.engine.run_vehicle`)."""
+
+    codes: np.ndarray  #: :class:`~msrubber.control.laws.Law` of each device (int64)
+    Bconst: np.ndarray  #: constant field of each device [T]
+    Bon: np.ndarray  #: on field of the on-off law [T]
+    klin: np.ndarray  #: linearised rubber stiffness [N/m]: the ``linear+u`` share, and the active law's spring
+    mode: float  #: 1.0 for the ``linear+u`` force law, 0.0 for ``u``
+    G: np.ndarray  #: gain (devices x outputs)
+    Cq: np.ndarray  #: outputs over the displacements
+    Cv: np.ndarray  #: outputs over the velocities
+    Cz: np.ndarray  #: outputs over the road under each tire
+
+
+def engine_arguments(model: VehicleModel, laws: LawArrays, material: MSRubber, inverse_method: str,
+                     inverse_options: InverseOptions, integrator: IntegratorOptions, actuator: FieldActuator,
+                     dt: float) -> tuple:
+    """Every argument of :func:`~msrubber.simulation.engine.run_vehicle` after the road and before the start
+    position: the one place where a model, its laws and the options become the engine's arrays.
+
+    For the active law the ideal actuator replaces the rubber by its linearised stiffness ``klin`` beside the
+    parallel spring (Eq. 30), and the feedback is folded into the step's matrix.
+    """
+    c2, c4 = 2.0 / dt, 4.0 / (dt * dt)
+    active = bool(laws.codes[0] == Law.ACTIVE)
+    K, C = model.K.copy(), model.C.copy()
+    if active:
+        K = K + sum(k * np.outer(ell, ell) for k, ell in zip(laws.klin, model.L))
+    A = c4 * model.M + c2 * C + K
+    if active:
+        A = A + model.L.T @ laws.G @ laws.Cq + c2 * model.L.T @ laws.G @ laws.Cv
+    Ainv = np.linalg.inv(A)
+    S = model.L @ Ainv @ model.L.T
+    Af = np.array([d.force_per_stress for d in model.devices])
+    sd = np.array([d.strain_per_deflection for d in model.devices])
+    p, Gm, eta, exact = material.kernel_arguments
+    state0 = np.tile(np.array(material.initial_state().vector), (model.n_devices, 1))
+    opts = inverse_options
+    f = np.ascontiguousarray
+    return (dt, f(model.M), f(C), f(model.L), f(model.body_rows), f(model.T), f(model.k_tire), Af, sd, f(Ainv),
+            f(Ainv @ model.L.T), f(S), f(np.linalg.inv(S)), f(laws.codes, dtype=np.int64), f(laws.Bconst, dtype=float),
+            f(laws.Bon, dtype=float), float(opts.B_lower), float(opts.B_upper), f(laws.klin, dtype=float),
+            float(laws.mode), f(laws.Cq, dtype=float), f(laws.Cv, dtype=float), f(laws.Cz, dtype=float),
+            f(laws.G, dtype=float), p, Gm, eta, exact, state0, _method_code(inverse_method), float(opts.tol),
+            int(opts.n_grid), float(integrator.newton_tol), int(integrator.newton_max), float(actuator.tau_B),
+            actuator.kernel_slew, integrator.tangent == "fd", bool(integrator.paper_start), f(K),
+            f(np.linalg.inv(model.M)))
+
+
+def start_position(model: VehicleModel, zg: np.ndarray) -> np.ndarray:
+    """At rest on the first road samples: the static position of the linear part (rubber unstrained); the
+    whole car lifted alike when every tire starts at one elevation [m, rad]."""
+    return np.ascontiguousarray(np.linalg.solve(model.K, model.T.T @ (model.k_tire * zg[0])))
+
+
+@dataclass(frozen=True)
+class VehicleResult:
+    """Time series (SI units) of a vehicle run; ``corners`` maps a corner name to its index."""
+
+    strategy: str
+    model: VehicleModel
+    time_s: np.ndarray
+    road_m: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    field_T: np.ndarray
+    device_force: np.ndarray
+    desired_force: np.ndarray
+    newton_iterations: int
+    compute_time_s: float
+    seat: tuple = (0.0, 0.0)
+    actuator: FieldActuator = IDEAL_ACTUATOR
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def dt(self) -> float:
+        return float(self.time_s[1] - self.time_s[0])
+
+    @property
+    def corners(self) -> dict:
+        return {name: i for i, name in enumerate(self.model.corner_names)}
+
+    def _dof(self, name):
+        i = self.model.body_dofs.get(name)
+        return None if i is None else i
+
+    @property
+    def body_acceleration(self) -> np.ndarray:
+        """Vertical acceleration at the centre of mass [m/s^2]."""
+        return self.a[:, self._dof("heave")]
+
+    @property
+    def pitch_acceleration(self) -> np.ndarray | None:
+        """Pitch acceleration [rad/s^2] (nose up positive), or None."""
+        i = self._dof("pitch")
+        return None if i is None else self.a[:, i]
+
+    @property
+    def roll_acceleration(self) -> np.ndarray | None:
+        """Roll acceleration [rad/s^2] (left side up positive), or None."""
+        i = self._dof("roll")
+        return None if i is None else self.a[:, i]
+
+    @property
+    def seat_acceleration(self) -> np.ndarray:
+        """Vertical acceleration at the seat point (x, y) from the centre of mass [m/s^2]."""
+        out = self.body_acceleration.copy()
+        x, y = self.seat
+        if self.pitch_acceleration is not None:
+            out = out + x * self.pitch_acceleration
+        if self.roll_acceleration is not None:
+            out = out + y * self.roll_acceleration
+        return out
+
+    def suspension_deflection(self, corner: int) -> np.ndarray:
+        return self.q @ self.model.L[corner]
+
+    def tire_deflection(self, corner: int) -> np.ndarray:
+        return self.q @ self.model.T[corner] - self.road_m[:, corner]
+
+    @functools.cached_property
+    def metrics(self) -> dict:
+        """Every metric of the run (:mod:`msrubber.simulation.metrics`: the quarter car's names, plus
+        rotations and per-corner values), by the same compiled function as Monte Carlo uses."""
+        mdl, dt, f = self.model, self.dt, np.ascontiguousarray
+        counts = not (self.strategy in LAWS and LAWS[self.strategy].code is Law.ACTIVE)
+        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts)
+        flat, corners = run_metrics(f(self.q), f(self.a), f(self.field_T), f(self.road_m), dt, mdl.L, mdl.T, mdl.k_tire,
+                                    mdl.static_load, mp, _wk_design(dt), _wk_design(dt, "We"))
+        return metrics_dict(mdl, flat, corners)
+
+    def measure(self) -> dict:
+        """The flat metrics of a Monte Carlo run (no per-corner mapping)."""
+        return {k: v for k, v in self.metrics.items() if k != "corners"}
+
+    def summary(self) -> str:
+        """A few lines for the terminal (``msrubber simulate --vehicle``)."""
+        d = self.to_dict()
+        lines = [f"{self.strategy}, {self.model.type} car on {self.meta.get('road_kind', 'the road')} "
+                 f"({self.meta.get('road', '')}), {d['steps']} steps in {d['compute_time_s']:.3f} s"]
+        lines += [f"  {m:30s} RMS {v:.5g}" for m, v in d["rms"].items()]
+        lines += [f"  {c:12s} " + "  ".join(f"{m} {v:.4g}" for m, v in dd["rms"].items())
+                  for c, dd in d["corners"].items()]
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """The ``simulate --json`` object for a vehicle."""
+        mt = self.metrics
+        keys_rms = ["body_acceleration", "suspension_deflection", "tire_deflection", "weighted_body_acceleration",
+                    "weighted_seat_acceleration", "dynamic_tire_load"]
+        keys_peak = ["body_acceleration", "suspension_deflection", "tire_deflection", "dynamic_tire_load"]
+        for name in ("pitch", "roll"):
+            if f"{name}_acceleration" in mt:
+                keys_rms += [f"{name}_acceleration", f"weighted_{name}_acceleration"]
+                keys_peak.append(f"{name}_acceleration")
+        duration = float(self.time_s[-1] - self.time_s[0])
+        return {"strategy": self.strategy, "vehicle": self.model.type, "rms": {k: mt[k] for k in keys_rms},
+                "peak": {k: mt[f"peak_{k}"] for k in keys_peak}, "vdv": mt["vdv"],
+                "vibration_total_value": mt["vibration_total_value"], "coil_energy_J": mt["coil_energy_J"],
+                "mean_coil_power_W": mt["coil_energy_J"] / duration, "corners": mt["corners"],
+                "compute_time_s": self.compute_time_s, "newton_iterations": self.newton_iterations,
+                "steps": int(self.time_s.size - 1), "seat_m": list(self.seat), **self.meta}
+
+    def columns(self) -> dict:
+        cols = {"time_s": self.time_s, "body_acceleration_m_s2": self.body_acceleration}
+        if self.pitch_acceleration is not None:
+            cols["pitch_acceleration_rad_s2"] = self.pitch_acceleration
+        if self.roll_acceleration is not None:
+            cols["roll_acceleration_rad_s2"] = self.roll_acceleration
+        cols["seat_acceleration_m_s2"] = self.seat_acceleration
+        for name, i in self.corners.items():
+            cols[f"road_m_{name}"] = self.road_m[:, i]
+            cols[f"suspension_deflection_m_{name}"] = self.suspension_deflection(i)
+            cols[f"tire_deflection_m_{name}"] = self.tire_deflection(i)
+            cols[f"field_T_{name}"] = self.field_T[:, i]
+            cols[f"device_force_N_{name}"] = self.device_force[:, i]
+            cols[f"desired_force_N_{name}"] = self.desired_force[:, i]
+        return cols
+
+    def to_csv(self, path) -> None:
+        """Write the time series (one column per corner and signal, ``<signal>_<corner>``), atomically."""
+        from ._io import atomic_write_text
+
+        cols = self.columns()
+        arr = np.column_stack(list(cols.values()))
+        lines = [",".join(cols)] + [",".join(repr(float(v)) for v in row) for row in arr]
+        atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+_WARM: set = set()
+
+
+@dataclass
+class VehicleSimulation:
+    """A vehicle (``quarter``, ``half``, ``full``, a file or a :class:`VehicleModel`) on a road.
+
+    Parameters
+    ----------
+    vehicle : str or VehicleModel
+    strategy : str
+        A name of :data:`~msrubber.control.strategies.ALL_STRATEGIES`; every device runs it at its corner,
+        except those named in ``device_strategies``.
+    road : RoadProfile
+        The left-hand track (and the only one of a quarter or half car).
+    speed : float
+        Vehicle speed [m/s]: the rear axle meets the road ``wheelbase / speed`` after the front one.
+    right_road : RoadProfile, optional
+        The right-hand track of a full car (default: the left one).
+    gain : array_like, optional
+        ``hinf``/``active``: a full gain (m x 2m) on (tire deflection, body velocity) at every corner, or
+        one corner's two gains, used at every corner (default: the published K, decentralised).
+    lqr_gain : array_like, optional
+        ``lqr``: the state-feedback gain (m x 2n) over [q, v].
+    seat : (float, float)
+        Seat point (x forward, y left) from the centre of mass [m], for the seat acceleration.
+    passive_field, skyhook_field : float, optional
+        The field of ``passive-on`` and the "on" field of ``skyhook`` [T] (default: the upper bound of the
+        field range); with ``c_sky``, ``c_ground`` [N s/m] and ``hybrid_alpha`` [-], the strategies'
+        tunable constants (:data:`msrubber.experiments.tuning.TUNABLE`).
+    device_strategies : mapping, optional
+        Device name (``front``, ``rear``, or ``front_left`` ...) -> strategy for that device, e.g. a
+        semi-active front axle over a passive rear: ``{"rear": "passive-off"}``. ``active`` and ``lqr``
+        act on the whole vehicle and cannot be mixed with other laws.
+    """
+
+    vehicle: object
+    strategy: str
+    road: RoadProfile
+    speed: float = 25.0
+    right_road: RoadProfile | None = None
+    material: MSRubber | None = None
+    gain: object = None
+    lqr_gain: object = None
+    force_mode: str = "linear+u"
+    inverse_method: str = "robust"
+    inverse_options: InverseOptions = field(default_factory=InverseOptions)
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+    actuator: FieldActuator = IDEAL_ACTUATOR
+    seat: tuple = (0.0, 0.0)
+    c_sky: float = SKYHOOK_C
+    c_ground: float = GROUNDHOOK_C
+    hybrid_alpha: float = HYBRID_ALPHA
+    device_strategies: dict | None = None
+    passive_field: float | None = None
+    skyhook_field: float | None = None
+
+    def __post_init__(self):
+        self.model = load_vehicle(self.vehicle)
+        if self.material is None:
+            self.material = MSRubber(get_parameter_set(DEFAULT_MAXWELL))
+        if self.material.viscoelastic != "maxwell":
+            raise InputError("the vehicle simulation needs the Maxwell model")
+        if self.strategy not in LAWS:
+            raise InputError(f"unknown strategy {self.strategy!r}; choose from {', '.join(LAWS)}")
+        if self.force_mode not in ("linear+u", "u"):
+            raise InputError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+        _method_code(self.inverse_method)
+        try:
+            self.seat = tuple(float(v) for v in self.seat)
+        except (TypeError, ValueError):
+            raise InputError(f"seat = {self.seat!r} must be two numbers (x, y) [m]") from None
+        if len(self.seat) != 2 or not all(math.isfinite(v) and abs(v) <= 10 for v in self.seat):
+            raise InputError(f"seat = {self.seat!r} must be two finite numbers (x, y) within 10 m [m]")
+        if self.device_strategies is not None and not isinstance(self.device_strategies, Mapping):
+            raise InputError(f"device_strategies = {self.device_strategies!r} must map device names to strategies")
+        self.device_strategy_names()  # unknown names and mixtures are refused now, not at run()
+
+    # ------------------------------------------------------------------ kernel arguments
+    def device_strategy_names(self) -> tuple:
+        """The strategy of every device, in device order: ``strategy`` unless ``device_strategies`` names
+        the device (resolved by name here, once, so that the kernel sees only indices)."""
+        names = self.model.device_names
+        per = dict(self.device_strategies or {})
+        unknown = [k for k in per if k not in names]
+        if unknown:
+            raise InputError(f"device_strategies names device {unknown[0]!r}; this {self.model.type} car has "
+                             f"{', '.join(names)}")
+        out = tuple(per.get(name, self.strategy) for name in names)
+        for name, st in zip(names, out):
+            if st not in LAWS:
+                raise InputError(f"unknown strategy {st!r} for device {name!r}; choose from {', '.join(LAWS)}")
+        whole = [st for st in dict.fromkeys(out) if LAWS[st].whole_vehicle]
+        if whole and len(set(out)) > 1:
+            raise InputError(f"the {whole[0]} strategy acts on the whole vehicle: give it to every device or none "
+                             f"(got {dict(zip(names, out))})")
+        return out
+
+    def constants(self) -> LawConstants:
+        """The numbers that the laws read (:class:`~msrubber.control.laws.LawConstants`)."""
+        opts = self.inverse_options
+        return LawConstants(float(opts.B_lower), float(opts.B_upper), PAPER_K if self.gain is None else self.gain,
+                            self.c_sky, self.c_ground, self.hybrid_alpha, self.passive_field, self.skyhook_field,
+                            self.lqr_gain)
+
+    def _law(self, s: str, m: int):
+        """``(code, field, measured outputs, G)`` of one law at every corner (G: m x ny), from the law table
+        (:data:`~msrubber.control.laws.LAWS`)."""
+        spec = law(s)
+        c = self.constants()
+        if spec.code in (Law.CONSTANT_FIELD, Law.SKYHOOK_ON_OFF):
+            return spec.code, spec.field_of(c), (), np.zeros((m, 0))
+        meas = spec.measure
+        try:
+            g = np.asarray(spec.gain(c), dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ParameterError(f"the gain of {s} must be numbers, got {spec.gain(c)!r}") from None
+        k = len(meas)
+        if g.size not in (k, k * m * m) or not np.all(np.isfinite(g)):
+            raise ParameterError(f"gain has {g.size} entries; give {k} finite gains ({', '.join(meas)}) for every "
+                                 f"corner or a full {m} x {k * m} gain")
+        G = g.reshape(m, k * m) if g.size == k * m * m and m > 1 else _decentralised(g, m)
+        return spec.code, 0.0, meas, G
+
+    def _strategy_arrays(self):
+        mdl = self.model
+        m = mdl.n_devices
+        k_lin = np.array([d.linear_stiffness(EQ30_MODULUS) for d in mdl.devices])
+        per_device = self.device_strategy_names()
+        codes = np.zeros(m, dtype=np.int64)
+        Bconst = np.zeros(m)
+        Bon = np.zeros(m)
+        if per_device[0] == "lqr":
+            if self.lqr_gain is None:
+                raise ParameterError("the lqr strategy needs lqr_gain (m x 2n over [q, v])")
+            Kl = np.asarray(self.lqr_gain, dtype=float)
+            if Kl.shape != (m, 2 * mdl.n_dof):
+                raise ParameterError(f"lqr_gain must have shape ({m}, {2 * mdl.n_dof}), got {Kl.shape}")
+            Cq = np.vstack([np.eye(mdl.n_dof), np.zeros((mdl.n_dof, mdl.n_dof))])
+            Cv = np.vstack([np.zeros((mdl.n_dof, mdl.n_dof)), np.eye(mdl.n_dof)])
+            codes[:] = Law.SEMI_ACTIVE_FORCE
+            return codes, Bconst, Bon, k_lin, -Kl, Cq, Cv, np.zeros((2 * mdl.n_dof, mdl.n_tires))
+        # one block of sensors per distinct strategy; each device's row of G reads its own strategy's block
+        blocks_q, blocks_v, blocks_z, blocks_G = [], [], [], []
+        for s in dict.fromkeys(per_device):  # distinct, in device order
+            code, b_const, meas, G_s = self._law(s, m)
+            rows = np.array([st == s for st in per_device])
+            codes[rows] = code
+            if code == Law.CONSTANT_FIELD:
+                Bconst[rows] = b_const
+            elif code == Law.SKYHOOK_ON_OFF:
+                Bon[rows] = b_const
+            if meas:
+                Cq_s, Cv_s, Cz_s = vehicle_sensors(mdl, meas)
+                blocks_q.append(Cq_s)
+                blocks_v.append(Cv_s)
+                blocks_z.append(Cz_s)
+                blocks_G.append(np.where(rows[:, None], G_s, 0.0))
+        if blocks_G:
+            Cq, Cv, Cz, G = np.vstack(blocks_q), np.vstack(blocks_v), np.vstack(blocks_z), np.hstack(blocks_G)
+        else:  # no sensors needed (passive and on-off laws): one dummy row the kernel never reads
+            Cq, Cv, Cz = vehicle_sensors(mdl, ("body-velocity",))
+            G = np.zeros((m, Cq.shape[0]))
+        return codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz
+
+    def _kernel_arguments(self, dt: float) -> tuple:
+        codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz = self._strategy_arrays()
+        laws = LawArrays(codes, Bconst, Bon, k_lin, 1.0 if self.force_mode == "linear+u" else 0.0, G, Cq, Cv, Cz)
+        return engine_arguments(self.model, laws, self.material, self.inverse_method, self.inverse_options,
+                                self.integrator, self.actuator, dt)
+
+    def _prepared(self, road, right_road):
+        """The road under every tire, its step, and every argument of the engine after the road."""
+        if not isinstance(road, RoadProfile):
+            raise InputError(f"the simulation needs a road (a RoadProfile), got {type(road).__name__}")
+        zg = np.ascontiguousarray(road_inputs(self.model, road, self.speed, right_road))
+        if not np.all(np.isfinite(zg)):
+            raise InputError("the road profile has a non-finite sample")
+        dt = road.dt
+        return zg, dt, self._kernel_arguments(dt) + (start_position(self.model, zg),)
+
+    def _failure(self, status: KernelStatus, fail_step: int, fail_residual: float, dt: float) -> ConvergenceError:
+        return ConvergenceError(
+            f"{status.message} at t = {fail_step * dt:.6g} s (step {fail_step}): force residual {fail_residual:.4g} N "
+            f"after {self.integrator.newton_max} iterations (tolerance {self.integrator.newton_tol:g} N); try a "
+            "smaller dt or other parameters")
+
+    def measure(self, road: RoadProfile | None = None, right_road: RoadProfile | None = None) -> dict:
+        """The flat metrics of a run on ``road`` (and ``right_road``; default: this simulation's), for Monte
+        Carlo: one compiled call does the run and every metric, so no time series crosses into Python (the
+        same numbers as :attr:`VehicleResult.metrics` without ``corners``)."""
+        if road is None:
+            road, right_road = self.road, self.right_road
+        zg, dt, args = self._prepared(road, right_road)
+        mdl = self.model
+        counts = not any(LAWS[s].code is Law.ACTIVE for s in self.device_strategy_names())
+        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts)
+        flat, corners, _, status, fail_k, fail_res = run_and_measure(
+            zg, *args, mp, mdl.static_load, _wk_design(dt), _wk_design(dt, "We"))
+        if status != 0:
+            raise self._failure(KernelStatus(int(status)), int(fail_k), float(fail_res), dt)
+        return {k: v for k, v in metrics_dict(mdl, flat, corners).items() if k != "corners"}
+
+    def run(self) -> VehicleResult:
+        """Integrate; raises :class:`ConvergenceError` (naming the time and residual) if Newton fails."""
+        road = self.road
+        zg, dt, args = self._prepared(road, self.right_road)
+        mdl = self.model
+        if run_vehicle not in _WARM:
+            run_vehicle(zg[:2], *args)
+            _WARM.add(run_vehicle)
+        t0 = time.perf_counter()
+        out = KernelRun.of(run_vehicle(zg, *args))
+        elapsed = time.perf_counter() - t0
+        if out.status is not KernelStatus.OK:
+            raise self._failure(out.status, out.fail_step, out.fail_residual, dt)
+        per = self.device_strategy_names()
+        return VehicleResult(self.strategy, self.model, road.time_s, zg, out.q, out.v, out.a, out.field, out.force,
+                             out.desired_force, int(out.iterations.sum()), elapsed, self.seat, self.actuator,
+                             {"dt_s": dt, "road": road.description, "road_kind": road.kind, "speed_m_s": self.speed,
+                              **({"device_strategies": dict(zip(mdl.device_names, per))}
+                                 if self.device_strategies else {})})
