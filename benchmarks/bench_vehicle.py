@@ -35,7 +35,7 @@ from _common import median_time, run_plain
 def _vehicle_sim(vehicle: str, strategy: str, duration: float):
     from msrubber.roads import random_road_pair
     from msrubber.vehicle.model import load_vehicle
-    from msrubber.vehicle_simulation import VehicleSimulation, track_width, vehicle_lqr_gain
+    from msrubber.simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
 
     model = load_vehicle(vehicle)
     left, right = random_road_pair(64e-6, 60 / 3.6, duration, 1e-3, 0, "correlated",

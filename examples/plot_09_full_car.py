@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 
 from msrubber.roads import random_road_pair
 from msrubber.vehicle.model import builtin_vehicle
-from msrubber.vehicle_simulation import VehicleSimulation, track_width
+from msrubber.simulation.vehicle import VehicleSimulation, track_width
 
 car = builtin_vehicle("full")
 v = 60 / 3.6

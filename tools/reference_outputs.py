@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "regression"))
 
-from _reference import OUT, differences, fingerprint, record  # noqa: E402
+from _reference import OUT, differences, fingerprint, record, tolerance  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -52,8 +52,12 @@ def main(argv=None) -> int:
     new = record(args.reproduce)
     if not args.reproduce:
         ref = {k: v for k, v in ref.items() if k != "reproduce"}
-    diff = differences(ref, new)
-    print("\n".join(diff) if diff else f"equal to 1e-12: {len(new)} runs")
+    same = json.loads(OUT.read_text())["fingerprint"] == fingerprint()
+    diff = []
+    for name in sorted(new):
+        rel, ignored, loose = tolerance(name if name != "reproduce" else "reproduce/quarter", same)
+        diff += differences(ref.get(name, {}), new[name], f"/{name}", rel, ignored, loose)
+    print("\n".join(diff) if diff else f"within the tolerances of tests/regression/_reference.py: {len(new)} runs")
     return 1 if diff else 0
 
 

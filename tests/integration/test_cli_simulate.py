@@ -129,10 +129,12 @@ def test_reproduce_writes_the_report(tmp_path):
     refmod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(refmod)
     recorded = json.loads(refmod.OUT.read_text())
-    tol = 1e-12 if recorded["fingerprint"] == refmod.fingerprint() else 1e-6
+    # the tables are quarter-car runs (vehicles.csv: the quarter car beside the others): its tolerance
+    tol, ignored, loose = refmod.tolerance("reproduce/quarter", recorded["fingerprint"] == refmod.fingerprint())
     for name in refmod.REPRODUCE_TABLES:
         rows = list(_csv.DictReader((out / name).read_text().splitlines()))
-        assert refmod.differences(recorded["outputs"]["reproduce"][name], rows, rel=tol) == [], name
+        assert refmod.differences(recorded["outputs"]["reproduce"][name], rows, rel=tol, ignored=ignored,
+                                  loose=loose) == [], name
     fig8 = next(r for r in crow if r["claim"].startswith("Fig. 8"))
     assert fig8["holds"] == "False" and "tire deflection" in fig8["evidence"]  # the tire peak rises with the paper's K
     report = (out / "report.md").read_text()
@@ -232,7 +234,7 @@ def test_half_car_on_the_bump_at_a_given_speed_equals_the_api():
     """``--speed-kmh 36`` is 10 m/s for the bump and for the rear axle's delay (wheelbase / speed): the
     command's numbers are the API's at 10 m/s, and not those at the default 25 m/s."""
     from msrubber.roads import bump_road
-    from msrubber.vehicle_simulation import VehicleSimulation
+    from msrubber.simulation.vehicle import VehicleSimulation
 
     r = run("simulate", "--vehicle", "half", "--strategy", "skyhook", "--road", "bump", "--speed-kmh", "36",
             "--duration", "1.0", "--json")

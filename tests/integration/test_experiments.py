@@ -264,7 +264,7 @@ def test_montecarlo_with_a_fixed_strategy_for_one_device(tmp_path):
     from msrubber.experiments import MonteCarloConfig
     from msrubber.experiments.execution import task_seed
     from msrubber.roads import random_road
-    from msrubber.vehicle_simulation import VehicleSimulation
+    from msrubber.simulation.vehicle import VehicleSimulation
     from tests.fuzz._cli import invoke
 
     code, out, err = invoke(["montecarlo", "--vehicle", "half", "--strategies", "skyhook,passive-on", "--realizations",

@@ -68,21 +68,58 @@ def record(with_reproduce: bool) -> dict:
     return data
 
 
-def differences(ref, new, path="", rel=1e-12) -> list[str]:
-    """Every place where ``new`` differs from ``ref`` by more than ``rel`` (numbers) or at all (the rest)."""
+#: how far each run may move from the outputs recorded before the one engine (issue #27), and why
+#: (relative tolerance, keys not compared):
+#:
+#: * the quarter car: its old kernel eliminated the wheel in relative coordinates (q = [z_t, z_s - z_t]) and
+#:   stopped Newton on the two equations' residuals; the one engine eliminates in physical coordinates
+#:   (q = [z_s, z_t]) and stops on the device's force residual. Rounding at 1e-16 grows through the
+#:   friction law's memory to 1e-8 of a 5 s record (measured: at most 1.3e-8 on these runs), and the
+#:   stopping rule changes the iteration counts (the active law, a linear system solved exactly, now counts
+#:   none). The coil energy is looser (measured: 5e-4 on the bump under hybrid): after the bump the desired
+#:   force is near zero, where the inverse model's field jumps between branches on a difference of 1e-12,
+#:   so the energy is a discontinuous function of rounding. Monte Carlo's paired differences are
+#:   differences of nearly equal numbers (1e-11 absolute moves them by 2e-5 relative); the per-strategy
+#:   statistics that they come from are compared;
+#: * every other vehicle: the same arithmetic in the kernel, but the metrics are compiled sums in record
+#:   order instead of numpy's pairwise sums (2e-12 in Monte Carlo's paired differences of nearly equal
+#:   numbers).
+QUARTER_TOLERANCE = (1e-7, frozenset({"newton_iterations", "paired_differences"}))
+OTHER_TOLERANCE = (1e-11, frozenset())
+#: keys compared more loosely on the quarter car (see above)
+QUARTER_LOOSE = {"coil_energy_J": 1e-3, "mean_coil_power_W": 1e-3}
+
+
+def tolerance(name: str, same_fingerprint: bool = True) -> tuple:
+    """``(relative tolerance, ignored keys, looser keys)`` of run ``name`` (a key of :data:`RUNS`). Elsewhere than on the
+    fingerprint that recorded the outputs, 1e-6: another rounding of a matrix inverse can move where Newton
+    stops within its 1e-3 N tolerance."""
+    quarter = name.split("/")[1] == "quarter"
+    rel, ignored = QUARTER_TOLERANCE if quarter else OTHER_TOLERANCE
+    loose = QUARTER_LOOSE if quarter else {}
+    return (rel if same_fingerprint else max(rel, 1e-6)), ignored, loose
+
+
+def differences(ref, new, path="", rel=1e-12, ignored=frozenset(), loose=None) -> list[str]:
+    """Every place where ``new`` differs from ``ref`` by more than ``rel`` (numbers) or at all (the rest).
+    A key that ``new`` adds is not a difference (an output gained); one that it lacks is. Keys in
+    ``ignored`` are not compared; those in ``loose`` (key -> tolerance) to their own tolerance."""
     out = []
+    loose = loose or {}
     if isinstance(ref, dict) and isinstance(new, dict):
-        for k in sorted(set(ref) | set(new)):
-            if k not in new or k not in ref:
-                out.append(f"{path}/{k}: {'missing' if k not in new else 'new'}")
+        for k in sorted(set(ref)):
+            if k in ignored:
+                continue
+            if k not in new:
+                out.append(f"{path}/{k}: missing")
             else:
-                out += differences(ref[k], new[k], f"{path}/{k}", rel)
+                out += differences(ref[k], new[k], f"{path}/{k}", max(rel, loose.get(k, 0.0)), ignored, loose)
         return out
     if isinstance(ref, list) and isinstance(new, list):
         if len(ref) != len(new):
             return [f"{path}: {len(ref)} items, now {len(new)}"]
         for i, (a, b) in enumerate(zip(ref, new)):
-            out += differences(a, b, f"{path}[{i}]", rel)
+            out += differences(a, b, f"{path}[{i}]", rel, ignored, loose)
         return out
     if isinstance(ref, bool) or isinstance(new, bool) or ref is None or new is None:
         return [] if ref == new else [f"{path}: {ref!r} -> {new!r}"]

@@ -13,13 +13,15 @@ import json
 
 import pytest
 
-from _reference import OUT, RUNS, differences, fingerprint, run_cli
+from _reference import OUT, RUNS, differences, fingerprint, run_cli, tolerance
 
 REF = json.loads(OUT.read_text())
-TOL = 1e-12 if REF["fingerprint"] == fingerprint() else 1e-6
+SAME = REF["fingerprint"] == fingerprint()
 
 
 @pytest.mark.parametrize("name, args", RUNS, ids=[n for n, _ in RUNS])
 def test_outputs_equal_the_recorded_ones(name, args, monkeypatch):
+    """Within :func:`_reference.tolerance` of the run (its docstring says why each is what it is)."""
     monkeypatch.delenv("MSRUBBER_DEBUG", raising=False)
-    assert differences(REF["outputs"][name], run_cli(args), rel=TOL) == []
+    rel, ignored, loose = tolerance(name, SAME)
+    assert differences(REF["outputs"][name], run_cli(args), rel=rel, ignored=ignored, loose=loose) == []

@@ -10,7 +10,7 @@ from msrubber.identification.fit import FitResult
 from msrubber.inverse.validation import InverseCheck
 from msrubber.simulation import SimulationResult
 from msrubber.study.pipeline import StudyResult
-from msrubber.vehicle_simulation import VehicleResult
+from msrubber.simulation.vehicle import VehicleResult
 
 
 @pytest.mark.parametrize("cls", [SimulationResult, VehicleResult, HinfDesign, FitResult, InverseCheck, SweepResult,

@@ -3,7 +3,7 @@ code under test: the equations of motion on the reported histories, closed forms
 the laws' textbook definitions, the device's force from the material model alone, the ISO 2631-1 axis
 factors, and the order in which the axles meet a road.
 
-Written against the public API (:class:`~msrubber.vehicle_simulation.VehicleSimulation`, the vehicle
+Written against the public API (:class:`~msrubber.simulation.vehicle.VehicleSimulation`, the vehicle
 builders and their matrices, :class:`~msrubber.materials.MSRubber`), so that they survive the one-engine
 redesign and guard it.
 """
@@ -24,7 +24,7 @@ from msrubber.roads import bump_road, random_road, random_road_pair
 from msrubber.vehicle.actuator import FieldActuator
 from msrubber.vehicle.device import EQ30_MODULUS
 from msrubber.vehicle.model import full_vehicle, half_vehicle, quarter_vehicle
-from msrubber.vehicle_simulation import PAPER_K, VehicleSimulation, road_inputs, track_width
+from msrubber.simulation.vehicle import PAPER_K, VehicleSimulation, road_inputs, track_width
 
 G = 9.80665  # standard gravity [m/s^2]
 

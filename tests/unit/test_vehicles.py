@@ -15,7 +15,7 @@ from msrubber.roads import bump_road, random_road, random_road_pair, track_coher
 from msrubber.simulation import IntegratorOptions, Simulation
 from msrubber.vehicle import WANG2021_DEVICE
 from msrubber.vehicle.model import builtin_vehicle, full_vehicle, half_vehicle, load_vehicle, quarter_vehicle
-from msrubber.vehicle_simulation import VehicleSimulation, road_inputs
+from msrubber.simulation.vehicle import VehicleSimulation, road_inputs
 
 TIGHT = IntegratorOptions(newton_tol=1e-7, newton_max=80)
 
@@ -168,7 +168,7 @@ def test_vehicle_lqr_gain_stabilises_the_mechanical_states(name):
     """The full car's warp force is invisible to the body accelerations (singular control weight); the
     floored LQR still returns a gain that makes the closed loop on [q, q'] asymptotically stable."""
     from msrubber.vehicle.model import vehicle_hinf_plant
-    from msrubber.vehicle_simulation import vehicle_lqr_gain
+    from msrubber.simulation.vehicle import vehicle_lqr_gain
 
     model = builtin_vehicle(name)
     P = vehicle_hinf_plant(model)

@@ -109,14 +109,12 @@ def _start_acceleration(k, paper_start, zg, T, kt, C, K, L, Minv, Q, V, A, Fr, a
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _linear_rhs(k, dt, zg, M, C, T, kt, Q, V, ap, um, uc, qp_pred, rhs, n, nt):
+def _linear_rhs(k, dt, zg, M, C, T, kt, Q, V, ap, qp_pred, rhs, n, nt):
     """The right-hand side ``r`` of ``A q + L^T F = r`` (the Newmark terms of the previous state) and the
     predictor ``qp_pred`` (the start acceleration held over the step)."""
     c2 = 2.0 / dt
     c4 = 4.0 / (dt * dt)
     for e in range(n):
-        um[e] = c4 * (Q[k - 1, e] + dt * V[k - 1, e]) + ap[e]
-        uc[e] = c2 * Q[k - 1, e] + V[k - 1, e]
         qp_pred[e] = Q[k - 1, e] + dt * V[k - 1, e] + 0.5 * dt * dt * ap[e]
     for d in range(n):
         road = 0.0
@@ -124,7 +122,11 @@ def _linear_rhs(k, dt, zg, M, C, T, kt, Q, V, ap, um, uc, qp_pred, rhs, n, nt):
             road += T[j, d] * kt[j] * zg[k, j]
         acc = 0.0
         for e in range(n):
-            acc += M[d, e] * um[e] + C[d, e] * uc[e]
+            # the mass and damping terms of the previous state (recomputed per row: the same numbers, no
+            # scratch vector between the loops)
+            um = c4 * (Q[k - 1, e] + dt * V[k - 1, e]) + ap[e]
+            uc = c2 * Q[k - 1, e] + V[k - 1, e]
+            acc += M[d, e] * um + C[d, e] * uc
         rhs[d] = road + acc
 
 
@@ -317,8 +319,8 @@ def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Si
 
 #: rows of the loop's scratch array
 _VECTORS = ("rhs", "w", "q_pred", "d0", "delta", "delta_new", "F", "dF", "F_new", "dF_new", "g", "step", "y",
-            "u_mass", "u_damping", "a_start", "start_rhs")
-(_RHS, _W, _QPRED, _D0, _DELTA, _DNEW, _F, _DF, _FN, _DFN, _G, _STEP, _Y, _UM, _UC, _ASTART, _SRHS) = range(len(_VECTORS))
+            "a_start", "start_rhs")
+(_RHS, _W, _QPRED, _D0, _DELTA, _DNEW, _F, _DF, _FN, _DFN, _G, _STEP, _Y, _ASTART, _SRHS) = range(len(_VECTORS))
 
 
 def _make_steps(N: int, M: int, NT: int):
@@ -344,11 +346,10 @@ def _make_steps(N: int, M: int, NT: int):
         d0, delta, dnew, F, dF = vec[_D0, :m], vec[_DELTA, :m], vec[_DNEW, :m], vec[_F, :m], vec[_DF, :m]
         Fn, dFn, g, step = vec[_FN, :m], vec[_DFN, :m], vec[_G, :m], vec[_STEP, :m]
         y = vec[_Y]
-        um, uc = vec[_UM, :n], vec[_UC, :n]
         ap, srhs = vec[_ASTART, :n], vec[_SRHS, :n]
         for k in range(1, nsteps):
             _start_acceleration(k, paper_start, zg, T, kt, C, K, L, Minv, Q, V, A, Fr, ap, srhs, n, m, nt)
-            _linear_rhs(k, dt, zg, M_, C, T, kt, Q, V, ap, um, uc, qp_pred, rhs, n, nt)
+            _linear_rhs(k, dt, zg, M_, C, T, kt, Q, V, ap, qp_pred, rhs, n, nt)
             if active:
                 _active_step(k, dt, zg, L, Ainv, GCq, GCv, GCz, Q, V, A, Fr, Fd, ap, rhs, n, m, nt)
                 continue
