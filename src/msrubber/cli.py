@@ -11,11 +11,28 @@ import sys
 import click
 import numpy as np
 
+from .control.laws import LawNames
 from .exceptions import MSRubberError
 from .parameter_sets import wang2021
 from .limits import (
     MAX_FIELD_T, MAX_FREQUENCY_HZ, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, MAX_STRAIN_AMPLITUDE, MIN_DT_S,
 )
+
+class LawChoice(click.Choice):
+    """The strategies of the law table (:data:`msrubber.control.laws.LAWS`), read when an option is parsed or
+    shown, so that a law registered after the CLI was imported is offered too."""
+
+    def __init__(self):
+        super().__init__(tuple(LawNames()))
+
+    @property
+    def choices(self):
+        return tuple(LawNames())
+
+    @choices.setter
+    def choices(self, value):  # click sets it in __init__; the table is the one source
+        pass
+
 
 PAPER_STRAINS = (0.01, 0.02, 0.05)
 PAPER_FIELDS = (0.0, 0.17, 0.34, 0.51, 0.68, 0.83)
@@ -772,9 +789,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
 @cli.command()
 @click.option("--road", "road_kind", default="bump", show_default=True, metavar="bump|random|FILE.csv",
               help="Road: the bump, a random road, or a CSV profile (time_s or distance_m, elevation_m).")
-@click.option("--strategy", type=click.Choice(["passive-on", "passive-off", "skyhook", "hinf", "active",
-                                              "skyhook-continuous", "groundhook", "hybrid", "lqr"]),
-              default="hinf", show_default=True,
+@click.option("--strategy", type=LawChoice(), default="hinf", show_default=True,
               help="Control strategy: the paper's five (Sec. 4) or continuous skyhook, groundhook, hybrid, LQR.")
 @click.option("--tau-b", type=Quantity("s", 0.0, 1e3), default=0.0, show_default=True,
               help="Field actuator time constant [s] (first-order lag; 0 = the paper's instant field).")
@@ -939,7 +954,7 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
 
     if road_class and gq is not None:
         raise click.UsageError("give either --class or --gq, not both")
-    names = ALL_STRATEGIES if strategies.strip() == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
+    names = tuple(ALL_STRATEGIES) if strategies.strip() == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
     if not names:
         raise click.BadParameter(f"{strategies!r} names no strategy; give a comma-separated list or 'all'",
                                  param_hint="--strategies")
@@ -1059,8 +1074,7 @@ def _evaluation_setup(realizations, seed, speed_kmh, road_class, gq, duration, d
 
 @cli.command()
 @click.option("--strategy", required=True,
-              type=click.Choice(["passive-on", "skyhook", "skyhook-continuous", "groundhook", "hybrid", "hinf", "active",
-                                 "lqr"]),
+              type=LawChoice(),
               help="The strategy whose constants are tuned (python -c 'from msrubber.experiments.tuning import "
                    "TUNABLE' lists them with bounds and units).")
 @click.option("--objective", required=True, metavar="METRIC",
@@ -1129,7 +1143,7 @@ def explore(strategies, objectives, design, population, generations, realization
     from .control.strategies import ALL_STRATEGIES
     from .experiments.tuning import explore as run_explore
 
-    names = ALL_STRATEGIES if strategies.strip() == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
+    names = tuple(ALL_STRATEGIES) if strategies.strip() == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
     for n in names:
         if n not in ALL_STRATEGIES:
             raise click.BadParameter(f"unknown strategy {n!r}; choose from {', '.join(ALL_STRATEGIES)}",

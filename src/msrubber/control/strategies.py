@@ -14,7 +14,7 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from ..parameter_sets.wang2021 import FIELD_RANGE_T, HINF_K, HINF_MEASURE
-from .laws import GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C, Law, LawConstants, law, law_names, paper_law_names
+from .laws import GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C, Law, LawConstants, LawNames, law, paper_law_names
 from ..vehicle.quarter_car import MEASUREMENTS
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
@@ -119,8 +119,9 @@ class ActiveForce(Strategy):
 #: the five strategies of the paper, by CLI name (the built-in laws of the table; a registered law is in
 #: :data:`msrubber.control.laws.LAWS`)
 PAPER_STRATEGIES = paper_law_names()
-#: every built-in strategy by CLI name: the paper's five plus the ones engineers compare against
-ALL_STRATEGIES = law_names()
+#: every strategy by CLI name: the paper's five, the ones engineers compare against, and any law registered
+#: since (a live view of :data:`msrubber.control.laws.LAWS`)
+ALL_STRATEGIES = LawNames()
 ALL_STATES = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
 
 

@@ -101,6 +101,8 @@ def tunables(strategy: str, field_range_T=wang2021.FIELD_RANGE_T) -> tuple[Tunab
         "lqr": weights + (Tunable("rho", "-", 0.01, 100.0, 1.0, "weight of the control force", log=True),),
     }
     if strategy not in table:
+        if strategy in ALL_STRATEGIES:  # a law registered in the table, without tunable constants here
+            return ()
         raise InputError(f"unknown strategy {strategy!r}; choose from {', '.join(ALL_STRATEGIES)}")
     return table[strategy]
 
@@ -610,7 +612,7 @@ def tune(strategy: str, objective: str, constraints=(), *, setup: EvaluationSetu
     variables = _check_variables(strategy, (), setup)
     if not variables:
         raise InputError(f"strategy {strategy!r} has no free constant to tune "
-                         f"(tunable: {', '.join(s for s in ALL_STRATEGIES if TUNABLE[s])})")
+                         f"(tunable: {', '.join(s for s in ALL_STRATEGIES if TUNABLE.get(s))})")
     n = len(variables)
     if isinstance(evaluations, bool) or int(evaluations) != evaluations or evaluations < max(10, 5 * n):
         raise InputError(f"evaluations = {evaluations!r} must be an integer >= {max(10, 5 * n)} (5 per constant, "
