@@ -63,42 +63,50 @@ def _nine_strategies():
     from msrubber.experiments.montecarlo import MonteCarloConfig, _prepared, _simulate_realisation
     from msrubber.roads import random_road
 
-    cfg = MonteCarloConfig(realizations=2, strategies=ALL_STRATEGIES).to_dict()
+    cfg = MonteCarloConfig(realizations=2, strategies=tuple(ALL_STRATEGIES)).to_dict()
     _simulate_realisation(cfg, (0,))
     sims = _prepared(json.dumps(cfg, sort_keys=True))
     road = random_road(seed=1)
     return cfg, sims, road, np.ascontiguousarray(road.elevation_m)
 
 
+def _engine_calls(sim, road):
+    """The quarter car's engine call alone and with every metric (what ``sim.measure`` makes), on ``road``."""
+    from msrubber.control.strategies import ActiveForce
+    from msrubber.simulation.engine import run_and_measure, run_vehicle
+    from msrubber.simulation.metrics import metric_parameters
+    from msrubber.simulation.vehicle import start_position
+    from msrubber.vehicle.comfort import _wk_design
+
+    model, args = sim._kernel_arguments(road.dt)
+    zg = np.ascontiguousarray(road.elevation_m).reshape(-1, 1)
+    q0 = start_position(model, zg)
+    mp = metric_parameters(model.body_dofs, (0.0, 0.0), sim.actuator, not isinstance(sim.strategy, ActiveForce))
+    wk, we = _wk_design(road.dt), _wk_design(road.dt, "We")
+    return (lambda: run_vehicle(zg, *args, q0),
+            lambda: run_and_measure(zg, *args, q0, mp, model.static_load, wk, we))
+
+
 def overhead_table():
     """Kernel, metrics and Python overhead per strategy, on one 5 s road."""
     from msrubber.experiments.montecarlo import _simulate_realisation
     from msrubber.roads import random_road
-    from msrubber.simulation import _metric_parameters
-    from msrubber.simulation_kernel import run_quarter_car, simulate_metrics
-    from msrubber.vehicle.comfort import _wk_design
 
     cfg, sims, road, zg = _nine_strategies()
-    design = _wk_design(road.dt)
     print("per strategy, one 5 s road (5000 steps), medians:")
     print(f"  {'strategy':20s} {'kernel':>9s} {'metrics':>9s} {'Python':>9s}")
     kernel_total = compiled_total = 0.0
     for name, sim in sims:
-        args = sim._kernel_arguments(road.dt)
-        mp = _metric_parameters(sim.car.k_t, sim.car.m_s, sim.car.m_t, sim.actuator, name != "active")
-        k, c, w = _median_calls([lambda: run_quarter_car(zg, *args), lambda: simulate_metrics(zg, *args, mp, *design),
-                                 lambda: sim.measure(road)])
+        kernel, compiled = _engine_calls(sim, road)
+        k, c, w = _median_calls([kernel, compiled, lambda: sim.measure(road)])
         kernel_total += k
         compiled_total += c
         print(f"  {name:20s} {k * 1e3:7.3f} ms {100 * (c - k) / k:7.1f} % {100 * (w - c) / k:7.1f} %")
     # the Python around one compiled call, alone: on a 10-step road the kernel costs next to nothing
     tiny = random_road(seed=1, duration=0.01)
-    tz = np.ascontiguousarray(tiny.elevation_m)
     name, sim = sims[4] if len(sims) > 4 else sims[0]
-    args = sim._kernel_arguments(tiny.dt)
-    mp = _metric_parameters(sim.car.k_t, sim.car.m_s, sim.car.m_t, sim.actuator, name != "active")
-    tdesign = _wk_design(tiny.dt)
-    w_t, c_t = _median_calls([lambda: sim.measure(tiny), lambda: simulate_metrics(tz, *args, mp, *tdesign)], rounds=2001)
+    _, compiled_tiny = _engine_calls(sim, tiny)
+    w_t, c_t = _median_calls([lambda: sim.measure(tiny), compiled_tiny], rounds=2001)
     cheapest = min(_median_calls([lambda s=s: s.measure(road) for _, s in sims], rounds=5))
     print(f"  Python around one compiled call ({name}, on a 10-step road): {(w_t - c_t) * 1e6:.1f} us, plus "
           f"{c_t * 1e6:.1f} us for the call itself; together {100 * w_t / cheapest:.1f} % of the cheapest 5 s run")
@@ -112,12 +120,10 @@ def overhead_table():
 
 
 def kernel_seconds_per_road():
-    """The compiled kernels' own time for one 5 s road under all nine strategies (no metrics) [s]."""
-    from msrubber.simulation_kernel import run_quarter_car
-
-    _, sims, road, zg = _nine_strategies()
-    args = [s._kernel_arguments(road.dt) for _, s in sims]
-    return sum(_median_calls([lambda a=a: run_quarter_car(zg, *a) for a in args], rounds=21))
+    """The compiled engine's own time for one 5 s road under all nine strategies (no metrics) [s]."""
+    _, sims, road, _ = _nine_strategies()
+    kernels = [_engine_calls(s, road)[0] for _, s in sims]
+    return sum(_median_calls(kernels, rounds=21))
 
 
 def marginal_cost(sizes=(200, 1200), workers=2):
@@ -221,7 +227,7 @@ def marginal_against_the_oversampled_filter():
     ratio = marginal_cost()
     real = cf._wk_design
     cf._wk_design.cache_clear()
-    import msrubber.simulation as sim_mod
+    import msrubber.simulation.quarter as sim_mod
 
     def oversampled(dt, weighting="Wk", design="prewarped"):
         return real(dt, weighting, "oversampled")

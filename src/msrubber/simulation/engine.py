@@ -85,6 +85,16 @@ class KernelRun(NamedTuple):
 # calls between its parts; ``n``, ``m``, ``nt`` are the loop's (constant in a specialisation).
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
+def _matvec_into(Mat, x, out, rows, cols):
+    """``out = Mat[:rows, :cols] @ x`` summed in column order."""
+    for d in range(rows):
+        acc = 0.0
+        for e in range(cols):
+            acc += Mat[d, e] * x[e]
+        out[d] = acc
+
+
+@njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
 def _start_acceleration(k, paper_start, zg, T, kt, C, K, L, Minv, Q, V, A, Fr, ap, srhs, n, m, nt):
     """The step's start acceleration into ``ap``: the previous step's, or Eq. (39)'s equilibrium
     ``M a = T^T k_t z_g(t_k) - C v - K q - L^T F`` of the previous state under the new road load."""
@@ -98,11 +108,7 @@ def _start_acceleration(k, paper_start, zg, T, kt, C, K, L, Minv, Q, V, A, Fr, a
             for i in range(m):
                 acc -= L[i, d] * Fr[k - 1, i]
             srhs[d] = acc
-        for d in range(n):
-            acc = 0.0
-            for e in range(n):
-                acc += Minv[d, e] * srhs[e]
-            ap[d] = acc
+        _matvec_into(Minv, srhs, ap, n, n)
     else:
         for d in range(n):
             ap[d] = A[k - 1, d]
@@ -145,11 +151,7 @@ def _active_step(k, dt, zg, L, Ainv, GCq, GCv, GCz, Q, V, A, Fr, Fd, ap, rhs, n,
                 t1 -= GCz[i, j] * zg[k, j]
             acc += L[i, d] * t1
         rhs[d] += acc
-    for d in range(n):
-        acc = 0.0
-        for e in range(n):
-            acc += Ainv[d, e] * rhs[e]
-        Q[k, d] = acc
+    _matvec_into(Ainv, rhs, Q[k], n, n)
     for d in range(n):
         V[k, d], A[k, d] = newmark_update(Q[k, d], Q[k - 1, d], V[k - 1, d], ap[d], dt)
     for i in range(m):
@@ -353,12 +355,7 @@ def _make_steps(N: int, M: int, NT: int):
             if active:
                 _active_step(k, dt, zg, L, Ainv, GCq, GCv, GCz, Q, V, A, Fr, Fd, ap, rhs, n, m, nt)
                 continue
-            # each device's predicted deflection
-            for i in range(m):
-                acc = 0.0
-                for d in range(n):
-                    acc += L[i, d] * qp_pred[d]
-                delta[i] = acc
+            _matvec_into(L, qp_pred, delta, m, n)  # each device's predicted deflection
             # each device's field for this step, from the measurements at t_{k-1}, through the actuator;
             # Eqs. (8)-(10) at a new field (a held field keeps them)
             if any_force:
@@ -375,16 +372,8 @@ def _make_steps(N: int, M: int, NT: int):
                     fp[i, 3] = B
                 Bs[k, i] = B
             # the linear part, eliminated: q = w - Ainv L^T F, delta = d0 - S F
-            for d in range(n):
-                acc = 0.0
-                for e in range(n):
-                    acc += Ainv[d, e] * rhs[e]
-                w[d] = acc
-            for i in range(m):
-                acc = 0.0
-                for d in range(n):
-                    acc += L[i, d] * w[d]
-                d0[i] = acc
+            _matvec_into(Ainv, rhs, w, n, n)
+            _matvec_into(L, w, d0, m, n)
             if m == 1:
                 converged, it, res, delta[0], F[0] = _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m,
                                                                  fd_tangent, S, Sinv, d0[0], delta[0], newton_tol,

@@ -30,7 +30,6 @@ from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
 from ..vehicle.comfort import _wk_design
 from ..vehicle.model import VehicleModel, quarter_vehicle
 from .engine import KernelRun, KernelStatus, run_and_measure, run_vehicle
-from ..control.laws import Law
 from .metrics import metric_parameters, metrics_dict, run_metrics
 from .options import IntegratorOptions
 from .vehicle import LawArrays, engine_arguments, start_position

@@ -18,6 +18,7 @@ from typing import Mapping, NamedTuple
 
 import numpy as np
 
+from .._io import atomic_write_text
 from ..control import LTIPlant, lqr_gain
 from ..exceptions import ConvergenceError, InputError, ParameterError
 from ..inverse.solver import InverseOptions, _method_code
@@ -307,8 +308,6 @@ class VehicleResult:
 
     def to_csv(self, path) -> None:
         """Write the time series (one column per corner and signal, ``<signal>_<corner>``), atomically."""
-        from ._io import atomic_write_text
-
         cols = self.columns()
         arr = np.column_stack(list(cols.values()))
         lines = [",".join(cols)] + [",".join(repr(float(v)) for v in row) for row in arr]
