@@ -248,6 +248,8 @@ MUTATIONS = [
              "    if False:\n        h = 1e-9", (VB + "::test_finite_difference_tangent_reaches_every_vehicle",)),
     Mutation("vehicle-eq39-start-ignored", "simulation/engine.py", "    if paper_start:\n        for d in range(n):",
              "    if False:\n        for d in range(n):", (VB + "::test_eq39_start_reaches_the_general_kernel",)),
+    Mutation("quarter-vehicle-wheel-mass", "vehicle/model.py", '[ms, mt], {"heave": 0}', '[ms, 0.9 * mt], {"heave": 0}',
+             (U + "test_vehicles.py::test_the_engines_quarter_car_and_the_design_plant_are_one_car",)),
     Mutation("engine-line-search-uphill", "simulation/engine.py", "if rn < res or not ok:", "if rn > res or not ok:",
              (VB + "::test_reported_histories_satisfy_the_equations_of_motion",)),
     Mutation("engine-linear-part-sign", "simulation/engine.py", "acc -= AiLT[d, i] * F[i]", "acc += AiLT[d, i] * F[i]",

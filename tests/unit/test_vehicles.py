@@ -253,3 +253,27 @@ def test_bad_device_strategies(per_device, needle):
 
     with pytest.raises(InputError, match=needle):
         VehicleSimulation("half", "hinf", bump_road(duration=0.5), device_strategies=per_device)
+
+
+def test_the_engines_quarter_car_and_the_design_plant_are_one_car():
+    """The quarter car lives in two forms: the engine's matrices (``quarter_vehicle``, q = [z_s, z_t]) and
+    the H-infinity plant of Eqs. (19)-(27) (x = [z_s - z_t, z_t - z_g, z_s', z_t']). With the rubber
+    linearised (Eq. 30: k_s = 2100 + 8000 N/m), both give the same body acceleration per unit road
+    velocity at every frequency."""
+    from msrubber.vehicle import WANG2021_QUARTER_CAR, hinf_plant_matrices
+    from msrubber.vehicle.device import EQ30_MODULUS
+
+    mdl = quarter_vehicle()
+    dev = mdl.devices[0]
+    k_lin = dev.linear_stiffness(EQ30_MODULUS)
+    K = mdl.K + k_lin * np.outer(mdl.L[0], mdl.L[0])
+    car = type(WANG2021_QUARTER_CAR)(mdl.M[0, 0], mdl.M[1, 1], dev.parallel_stiffness + k_lin, dev.damping,
+                                      mdl.k_tire[0])
+    P = hinf_plant_matrices(car)
+    for w in (0.3, 2.0, 9.0, 60.0, 400.0):
+        s = 1j * w
+        # the engine's form: z_g = w_road / s, body acceleration s^2 z_s
+        q = np.linalg.solve(mdl.M * s * s + mdl.C * s + K, mdl.T.T @ mdl.k_tire) / s
+        engine = s * s * q[mdl.body_dofs["heave"]]
+        plant = (P["Cz"][0] @ np.linalg.solve(s * np.eye(4) - P["A"], P["Bw"][:, 0])) + P["Dzw"][0, 0]
+        assert engine == pytest.approx(plant, rel=1e-9), w

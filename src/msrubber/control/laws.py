@@ -87,6 +87,9 @@ class LawSpec:
         The :class:`LawConstants` fields that the law reads (tuning and studies offer them).
     whole_vehicle : bool
         The law acts on the whole car (every device or none).
+    full_state : bool
+        The gain is a state feedback over every displacement and velocity (``lqr_gain``), not a gain per
+        corner on :attr:`measure`.
     paper : bool
         One of the five strategies of Wang et al. (2021), Sec. 4.
     """
@@ -99,6 +102,7 @@ class LawSpec:
     field: Callable | None = None
     constants: tuple = ()
     whole_vehicle: bool = False
+    full_state: bool = False
     paper: bool = False
 
     def __post_init__(self):
@@ -111,7 +115,7 @@ class LawSpec:
                                  f"{', '.join(SENSORS)}")
         if self.code in (Law.CONSTANT_FIELD, Law.SKYHOOK_ON_OFF) and self.field is None:
             raise ParameterError(f"law {self.name!r}: a {self.code.name.lower()} law needs field(constants)")
-        if self.code is Law.SEMI_ACTIVE_FORCE and self.name != "lqr" and (self.gain is None or not self.measure):
+        if self.code is Law.SEMI_ACTIVE_FORCE and not self.full_state and (self.gain is None or not self.measure):
             raise ParameterError(f"law {self.name!r}: a desired-force law needs measure and gain(constants)")
 
     def corner_gain(self, constants: LawConstants) -> np.ndarray:
@@ -230,7 +234,7 @@ for _spec in (
             measure=("body-velocity", "wheel-velocity"), gain=_hybrid_gain,
             constants=("c_sky", "c_ground", "hybrid_alpha")),
     LawSpec("lqr", Law.SEMI_ACTIVE_FORCE, "LQR state feedback u = -K [q, q'] through the inverse model",
-            whole_vehicle=True),
+            whole_vehicle=True, full_state=True),
 ):
     LAWS[_spec.name] = _spec
 _BUILTIN = frozenset(LAWS)

@@ -13,7 +13,6 @@ Static output feedback ``u = K y`` gives the closed loop::
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass

@@ -168,9 +168,9 @@ def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FI
         return ConstantField(spec.field_of(c), name=name)
     if spec.code is Law.SKYHOOK_ON_OFF:
         return SkyhookOnOff(spec.field_of(c), name=name)
-    if name == "lqr":
+    if spec.full_state:
         if lqr_gain is None:
-            raise ParameterError("the lqr strategy needs lqr_gain (see msrubber.control.lqr_gain)")
+            raise ParameterError(f"the {name} strategy needs lqr_gain (see msrubber.control.lqr_gain)")
         return SemiActiveForce(tuple(-np.ravel(lqr_gain)), ALL_STATES, force_mode, k_lin, name=name)
     if name in ("hinf", "active"):  # the gain on any measured outputs of the quarter car
         gain, meas = tuple(np.ravel(K)), tuple(measure)

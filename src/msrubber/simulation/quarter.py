@@ -5,7 +5,7 @@
 >>> from msrubber.control.strategies import ConstantField
 >>> res = Simulation(strategy=ConstantField(0.0), road=bump_road(duration=0.5)).run()
 >>> sorted(res.rms)
-['body_acceleration', 'suspension_deflection', 'tire_deflection']
+['body_acceleration', 'dynamic_tire_load', 'suspension_deflection', 'tire_deflection', 'weighted_body_acceleration']
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ import numpy as np
 
 from .._io import atomic_write_text
 from ..control import LTIPlant, lqr_gain
+from ..control.laws import GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SENSORS, SKYHOOK_C, Law, LawConstants, law
 from ..exceptions import ConvergenceError, InputError, ParameterError
 from ..inverse.solver import InverseOptions, _method_code
 from ..materials.model import MSRubber
@@ -30,12 +31,11 @@ from ..vehicle.comfort import _wk_design
 from ..vehicle.device import EQ30_MODULUS
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_hinf_plant
 from .engine import KernelRun, KernelStatus, run_and_measure, run_vehicle
-from ..control.laws import GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SKYHOOK_C, Law, LawConstants, law
 from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict, run_metrics
 from .options import IntegratorOptions
 
-__all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "start_position", "road_inputs", "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS",
-           "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
+__all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "start_position", "road_inputs",
+           "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
 
 
 def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3, alpha: float = 4.0, beta: float = 10.0,
@@ -62,7 +62,6 @@ def track_width(model: VehicleModel) -> float:
 
 #: Wang et al. (2021), Sec. 3.2: the published gain on (tire deflection, body velocity) [N/m, N s/m]
 PAPER_K = wang2021.HINF_K
-SENSORS = ("suspension-deflection", "tire-deflection", "body-velocity", "wheel-velocity")
 
 
 def vehicle_sensors(model: VehicleModel, measure=("tire-deflection", "body-velocity")):
@@ -446,9 +445,9 @@ class VehicleSimulation:
         codes = np.zeros(m, dtype=np.int64)
         Bconst = np.zeros(m)
         Bon = np.zeros(m)
-        if per_device[0] == "lqr":
+        if law(per_device[0]).full_state:  # a state feedback over [q, v] (whole vehicle: every device)
             if self.lqr_gain is None:
-                raise ParameterError("the lqr strategy needs lqr_gain (m x 2n over [q, v])")
+                raise ParameterError(f"the {per_device[0]} strategy needs lqr_gain (m x 2n over [q, v])")
             Kl = np.asarray(self.lqr_gain, dtype=float)
             if Kl.shape != (m, 2 * mdl.n_dof):
                 raise ParameterError(f"lqr_gain must have shape ({m}, {2 * mdl.n_dof}), got {Kl.shape}")
