@@ -48,7 +48,7 @@ def newmark_acceleration(q, q_prev, v_prev, a_prev, dt):
 def newmark_update(q, q_prev, v_prev, a_prev, dt):
     """Velocity and acceleration at the end of a step that reaches position ``q``: both Newmark
     relations, ``a = 4/dt^2 (q - q_prev - dt v_prev) - a_prev`` and ``v = v_prev + dt/2 (a_prev + a)``
-    (what the vehicle kernel does once its Newton iteration has found ``q``)."""
+    (what the engine does once its Newton iteration has found ``q``)."""
     a = newmark_acceleration(q, q_prev, v_prev, a_prev, dt)
     return v_prev + 0.5 * dt * (a_prev + a), a
 

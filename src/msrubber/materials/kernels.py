@@ -202,7 +202,7 @@ def maxwell_stress(state, gamma, decay, gain):
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
 def step_params_into(state, gamma, mu_e, tau_fmax, gamma_half, decay, gain, out):
     """:func:`step_coeffs_into` for given field-dependent parameters (:func:`field_dependent` at the step's
-    field), inlined where it is called: the vehicle kernel computes them once per device and step and
+    field), inlined where it is called: the engine computes them once per device and step and
     then runs its Newton iterations on them."""
     stress, tangent = friction_elastic_params_into(state, gamma, mu_e, tau_fmax, gamma_half, out)
     dg = gamma - state[0]
