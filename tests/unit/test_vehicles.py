@@ -264,12 +264,9 @@ def test_the_engines_quarter_car_and_the_design_plant_are_one_car():
     from msrubber.vehicle.device import EQ30_MODULUS
 
     mdl = quarter_vehicle()
-    dev = mdl.devices[0]
-    k_lin = dev.linear_stiffness(EQ30_MODULUS)
+    k_lin = mdl.devices[0].linear_stiffness(EQ30_MODULUS)
     K = mdl.K + k_lin * np.outer(mdl.L[0], mdl.L[0])
-    car = type(WANG2021_QUARTER_CAR)(mdl.M[0, 0], mdl.M[1, 1], dev.parallel_stiffness + k_lin, dev.damping,
-                                      mdl.k_tire[0])
-    P = hinf_plant_matrices(car)
+    P = hinf_plant_matrices(WANG2021_QUARTER_CAR)  # the published values, not the model's own
     for w in (0.3, 2.0, 9.0, 60.0, 400.0):
         s = 1j * w
         # the engine's form: z_g = w_road / s, body acceleration s^2 z_s
