@@ -3,12 +3,8 @@ and the front ends (:class:`Simulation` for the paper's quarter car with a strat
 :class:`VehicleSimulation` for any vehicle with named laws). Both build the engine's arguments through
 :func:`~msrubber.simulation.vehicle.engine_arguments`.
 
->>> from msrubber.simulation import Simulation
->>> from msrubber.roads import bump_road
->>> from msrubber.control.strategies import ConstantField
->>> res = Simulation(strategy=ConstantField(0.0), road=bump_road(duration=0.5)).run()
->>> sorted(res.rms)
-['body_acceleration', 'dynamic_tire_load', 'suspension_deflection', 'tire_deflection', 'weighted_body_acceleration']
+
+An example is in :mod:`.quarter`'s docstring.
 """
 
 from ..control.laws import LAWS, Law, LawConstants, LawSpec, register_law
