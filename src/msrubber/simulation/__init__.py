@@ -1,8 +1,7 @@
-"""Simulation: the one engine (:mod:`.engine`), the law table (:mod:`.laws`), the metrics (:mod:`.metrics`)
+"""Simulation: the one engine (:mod:`.engine`), the law table (:mod:`msrubber.control.laws`), the metrics (:mod:`.metrics`)
 and the front ends (:class:`Simulation` for the paper's quarter car with a strategy object,
 :class:`VehicleSimulation` for any vehicle with named laws). Both build the engine's arguments through
 :func:`~msrubber.simulation.vehicle.engine_arguments`.
-
 
 An example is in :mod:`.quarter`'s docstring.
 """
