@@ -14,6 +14,7 @@ import json
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -173,7 +174,7 @@ class MonteCarloConfig:
         object.__setattr__(self, "seat", seat)
         if isinstance(self.vehicle, str) and self.vehicle == "quarter":
             return None
-        from ..vehicle.model import BUILTIN_VEHICLES, VehicleModel, load_vehicle
+        from ..vehicle.model import BUILTIN_VEHICLES, VehicleModel, inline_device_files, load_vehicle
 
         if isinstance(self.vehicle, VehicleModel):
             raise InputError("vehicle: pass a name, a vehicle file's path or its mapping (a job is stored as JSON)")
@@ -183,7 +184,8 @@ class MonteCarloConfig:
             from .._io import read_json
             from ..exceptions import ParameterError
 
-            object.__setattr__(self, "vehicle", read_json(self.vehicle, "vehicle file", ParameterError))
+            data = read_json(self.vehicle, "vehicle file", ParameterError)
+            object.__setattr__(self, "vehicle", inline_device_files(data, Path(self.vehicle).parent))
         model = load_vehicle(self.vehicle)
         if (int(self.layers), float(self.parallel_stiffness)) != (10, 2100.0):
             raise InputError("layers and parallel_stiffness set the paper's quarter-car device; a vehicle's "

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 from ..exceptions import ParameterError
 from ..materials.parameters import MSRubberParameters
-from . import wang2021
+from ..mrdamper.parameters import BoucWenParameters
+from . import spencer1997, wang2021
 
-__all__ = ["get_parameter_set", "available_parameter_sets", "DEFAULT_MAXWELL", "DEFAULT_FRACTIONAL"]
+__all__ = ["get_parameter_set", "available_parameter_sets", "DEFAULT_MAXWELL", "DEFAULT_FRACTIONAL",
+           "get_damper_parameter_set", "available_damper_parameter_sets"]
 
 _REGISTRY: dict[str, MSRubberParameters] = {
     "wang2021-round1": wang2021.round1,
@@ -36,3 +38,23 @@ def get_parameter_set(name: str) -> MSRubberParameters:
         return _REGISTRY[name]
     except KeyError:
         raise ParameterError(f"unknown parameter set {name!r}; available: {', '.join(available_parameter_sets())}") from None
+
+
+#: MR dampers (Bouc-Wen parameters) by name, with the command range [A or V] of their identification
+_DAMPERS: dict[str, tuple[BoucWenParameters, float]] = {
+    "spencer1997": (spencer1997.damper, spencer1997.COMMAND_MAX_V),
+}
+
+
+def available_damper_parameter_sets() -> list[str]:
+    """Names of the built-in MR-damper parameter sets."""
+    return sorted(_DAMPERS)
+
+
+def get_damper_parameter_set(name: str) -> tuple[BoucWenParameters, float]:
+    """A built-in MR damper by name: its Bouc-Wen parameters and the upper end of its command range."""
+    try:
+        return _DAMPERS[name]
+    except (KeyError, TypeError):
+        raise ParameterError(f"unknown MR-damper parameter set {name!r}; available: "
+                             f"{', '.join(available_damper_parameter_sets())}") from None

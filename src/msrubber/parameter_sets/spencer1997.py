@@ -13,6 +13,10 @@ SOURCE = "Spencer et al. (1997) J. Eng. Mech. 123(3):230-238, Table 1 (cm conver
 #: Spencer's first-order filter eta [1/s] as the actuator's lag [s]
 TAU_B_S = 1.0 / 190.0
 
+#: the command range of the identification, 0 to 2.25 V (Spencer et al. 1997, Sec. "Experimental setup";
+#: Dyke, Spencer, Sain & Carlson 1996, Smart Mater. Struct. 5:565-575)
+COMMAND_MAX_V = 2.25
+
 damper = BoucWenParameters(
     alpha_a=140.0e2, alpha_b=695.0e2, c0a=21.0e2, c0b=3.50e2, c1a=283.0e2, c1b=2.95e2, k0=46.9e2, k1=5.00e2,
     f0=-5.00e2 * 0.143, gamma=363.0e4, beta=363.0e4, A=301.0, n=2.0, command_unit="V", source=SOURCE,

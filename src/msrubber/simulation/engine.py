@@ -39,15 +39,28 @@ from ..integrators.newmark import newmark_update
 from ..integrators.newton import safeguarded_step
 from ..inverse.kernels import PATH_ROWS, field_table, solve_into
 from ..materials.kernels import field_dependent, maxwell_coefficients, step_params_into
+from ..mrdamper.kernels import N_PARAMS as _N_BW, required_current, step_into as bouc_wen_step_into
 from ..control.laws import Law
+from ..vehicle.device import DeviceKind
 from .metrics import N_CORNER, N_METRICS, run_metrics
 
-__all__ = ["run_vehicle", "run_and_measure", "KernelStatus", "KernelRun", "SPECIALISED_SIZES"]
+__all__ = ["run_vehicle", "run_and_measure", "KernelStatus", "KernelRun", "SPECIALISED_SIZES", "DEVICE_ROW",
+           "N_DEVICE_PARAMS", "MR_DAMPER_STATE"]
 
 _CONSTANT = int(Law.CONSTANT_FIELD)
 _ON_OFF = int(Law.SKYHOOK_ON_OFF)
 _FORCE = int(Law.SEMI_ACTIVE_FORCE)
 _ACTIVE = int(Law.ACTIVE)
+_MR_DAMPER = int(DeviceKind.MR_DAMPER)
+
+#: a device's row of ``dpar``: an MR damper's 13 Bouc-Wen parameters
+#: (:data:`msrubber.mrdamper.kernels.PARAM_NAMES`), its substeps per step and its command range [A or V];
+#: an MS-rubber device's row is unused (the material ``p`` and the field range are shared)
+DEVICE_ROW = ("bouc_wen", "substeps", "command_lower", "command_upper")
+_NSUB, _U_LO, _U_HI = _N_BW, _N_BW + 1, _N_BW + 2
+N_DEVICE_PARAMS = _N_BW + 3
+#: the entries of an MR damper's state row (the first four of the device's row of the state arrays)
+MR_DAMPER_STATE = 4
 
 
 class KernelStatus(enum.IntEnum):
@@ -176,11 +189,29 @@ def _actuate(B, B_act, lag, slew, dt):
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent):
+def _damper_rate(cur, i, d, dt):
+    """An MR damper's deflection rate [m/s] at deflection ``d`` [m] by Newmark's velocity relation, from its
+    committed deflection and rate (``cur[i, 0]``, ``cur[i, 1]``): ``L v = (2/dt)(delta - delta_p) - L v_p``."""
+    return 2.0 / dt * (d - cur[i, 0]) - cur[i, 1]
+
+
+@njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
+def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, kinds, dpar, dt):
     """Force [N] and tangent [N/m] of device i at deflection ``d`` [m]; its trial state into ``trial[i]``.
-    ``fp[i, :3]`` holds Eqs. (8)-(10) at the device's field of the step. ``fd_tangent``: the tangent by a
-    forward difference of the material step (step ``1e-9 + 1e-7 |d|`` [m], the paper's choice), the
-    probe's state into ``probe[i]``."""
+
+    An MS-rubber device: ``fp[i, :3]`` holds Eqs. (8)-(10) at the device's field of the step.
+    ``fd_tangent``: the tangent by a forward difference of the material step (step ``1e-9 + 1e-7 |d|``
+    [m], the paper's choice), the probe's state into ``probe[i]``. An MR damper (``kinds[i]``): the
+    Bouc-Wen step at the command ``fp[i, 3]`` to ``d`` and its Newmark rate, without the preload ``f0``;
+    its tangent is always that forward difference (the rate moves with the deflection, ``2/dt`` per m).
+    """
+    if kinds[i] == _MR_DAMPER:
+        rate = _damper_rate(cur, i, d, dt)
+        nsub = int(dpar[i, _NSUB])
+        F, _ = bouc_wen_step_into(cur[i], d, rate, fp[i, 3], dt, nsub, dpar[i, :_N_BW], trial[i])
+        h = 1e-9 + 1e-7 * abs(d)
+        F_h, _ = bouc_wen_step_into(cur[i], d + h, rate + 2.0 / dt * h, fp[i, 3], dt, nsub, dpar[i, :_N_BW], probe[i])
+        return F - dpar[i, 8], (F_h - F) / h
     stress, tan = step_params_into(cur[i], d * sd[i], fp[i, 0], fp[i, 1], fp[i, 2], decay, gain, trial[i])
     F = Af[i] * stress
     dF = Af[i] * tan * sd[i]
@@ -192,10 +223,11 @@ def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent):
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent, m):
+def _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent, kinds, dpar, dt, m):
     """:func:`_device_force` of every device, into ``F`` and ``dF``."""
     for i in range(m):
-        F[i], dF[i] = _device_force(cur, trial, probe, i, delta[i], fp, sd, Af, decay, gain, fd_tangent)
+        F[i], dF[i] = _device_force(cur, trial, probe, i, delta[i], fp, sd, Af, decay, gain, fd_tangent, kinds, dpar,
+                                    dt)
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
@@ -211,40 +243,57 @@ def _sensors(k, zg, Cq, Cv, Cz, Q, V, y, n, nt):
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _commanded_field(k, i, code, Bconst, Bon, B_lo, B_hi, klin, mode, G, L, Bd, Q, V, y, Fd, delta, cur, sd, Af,
-                     B_prev, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, n):
-    """Device i's commanded field for step k [T] by its law (held over the step, Fig. 9): constant, on-off
-    skyhook on the corner's body velocity and deflection, or the desired force (into ``Fd``) through the
-    inverse model, started from the previous field ``B_prev[i]`` (-1 before the first step)."""
+def _law_command(k, i, code, Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, Fd, delta, kinds, dpar, n):
+    """Device i's law for step k (held over the step, Fig. 9): ``(command, True)`` for a constant field or
+    the on-off skyhook on the corner's body velocity and deflection (off: the bottom of the device's
+    range); ``(desired force [N], False)`` for a desired-force law (also into ``Fd``), which the inverse
+    model turns into a command (:func:`_inverse_command`)."""
     if code == _CONSTANT:
-        return Bconst[i]
+        return Bconst[i], True
     if code == _ON_OFF:
         vb = 0.0
         dl = 0.0
         for d in range(n):
             vb += Bd[i, d] * V[k - 1, d]
             dl += L[i, d] * Q[k - 1, d]
-        return Bon[i] if vb * dl > 0.0 else B_lo
+        if vb * dl > 0.0:
+            return Bon[i], True
+        return (dpar[i, _U_LO] if kinds[i] == _MR_DAMPER else B_lo), True
     u = 0.0
     for s in range(G.shape[1]):
         u += G[i, s] * y[s]
     F_des = u + klin[i] * delta[i] if mode == 1.0 else u
     Fd[k, i] = F_des
+    return F_des, False
+
+
+@njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
+def _inverse_command(i, F_des, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p, decay, gain_m, inv_method, inv_tol,
+                     inv_grid, table, inv_work, kinds, dpar, dt):
+    """The command of device i that gives the desired force ``F_des`` [N] at its predicted deflection,
+    started from its previous command ``B_prev[i]`` (-1 before the first step): an MS rubber's field [T]
+    by Eqs. (12)-(18), or an MR damper's current or voltage
+    (:func:`msrubber.mrdamper.kernels.required_current`, its trial states in ``probe[i]``)."""
+    if kinds[i] == _MR_DAMPER:
+        c, _, _, _ = required_current(cur[i], delta[i], _damper_rate(cur, i, delta[i], dt), F_des + dpar[i, 8],
+                                      dpar[i, _U_LO], dpar[i, _U_HI], inv_tol, inv_grid, B_prev[i], dt,
+                                      int(dpar[i, _NSUB]), dpar[i, :_N_BW], probe[i])
+        return c
     B, _, _, _ = solve_into(inv_method, cur[i], delta[i] * sd[i], F_des / Af[i], B_lo, B_hi, inv_tol, inv_grid,
                             B_prev[i], p, decay, gain_m, table, inv_work)
     return B
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Sinv, d0, delta0, newton_tol,
-                newton_max):
+def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, S, Sinv, d0, delta0,
+                newton_tol, newton_max):
     """One device: Newton on the scalar ``g(delta) = delta - d0 + S F(delta)``, increasing in delta
     (``1 + S dF > 0`` on every branch), with a bracket and bisection outside it. Returns ``(converged,
     iterations, residual [N], delta, F)``."""
     lo = -math.inf
     hi = math.inf
     delta = delta0
-    F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent)
+    F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt)
     res = math.inf
     for it in range(newton_max + 1):
         g = delta - d0 + S[0, 0] * F
@@ -257,18 +306,18 @@ def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Sin
         J00 = S[0, 0] * dF + 1.0
         cand = delta + (-g / J00) if J00 != 0.0 else math.nan
         delta, lo, hi = safeguarded_step(delta, r, cand, delta - r * S[0, 0], lo, hi)
-        F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent)
+        F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt)
     return False, newton_max, res, delta, F
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Sinv, d0, delta, F, dF, dnew, Fn,
-                 dFn, g, step, J, work, newton_tol, newton_max, m):
+def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, S, Sinv, d0, delta, F,
+                 dF, dnew, Fn, dFn, g, step, J, work, newton_tol, newton_max, m):
     """Several devices: damped Newton on ``g(delta) = delta - d0 + S F(delta)``, the step halved until
     the force residual ``S^-1 g`` falls. ``delta`` and ``F`` hold the result. Returns ``(converged,
     iterations, residual [N])``."""
     res = math.inf
-    _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, m)
+    _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, kinds, dpar, dt, m)
     for it in range(newton_max + 1):
         for i in range(m):
             acc = delta[i] - d0[i]
@@ -296,7 +345,7 @@ def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Si
         for _ls in range(30):
             for i in range(m):
                 dnew[i] = delta[i] + t * step[i]
-            _device_forces(cur, trial, probe, dnew, fp, sd, Af, decay, gain_m, Fn, dFn, fd_tangent, m)
+            _device_forces(cur, trial, probe, dnew, fp, sd, Af, decay, gain_m, Fn, dFn, fd_tangent, kinds, dpar, dt, m)
             rn = 0.0
             for i in range(m):
                 acc = 0.0
@@ -333,8 +382,8 @@ def _make_steps(N: int, M: int, NT: int):
     @njit(cache=True, nogil=True, borrowed=True, error_model="numpy")
     def steps(zg, dt, M_, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin,
               mode, Cq, Cv, Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work,
-              newton_tol, newton_max, tau_B, slew, fd_tangent, paper_start, any_force, Q, V, A, Bs, Fr, Fd, iters,
-              cur, trial, probe, B_act, B_prev, vec, J, work, fp):
+              newton_tol, newton_max, tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr,
+              Fd, iters, cur, trial, probe, B_act, B_prev, vec, J, work, fp):
         """The time steps of :func:`run_vehicle` on arrays that it allocated (this function allocates
         nothing and keeps no reference counts: see :func:`msrubber._numba.njit`). Returns ``(status,
         fail_step, fail_residual)``."""
@@ -361,14 +410,17 @@ def _make_steps(N: int, M: int, NT: int):
             if any_force:
                 _sensors(k, zg, Cq, Cv, Cz, Q, V, y, n, nt)
             for i in range(m):
-                B = _commanded_field(k, i, codes[i], Bconst, Bon, B_lo, B_hi, klin, mode, G, L, Bd, Q, V, y, Fd, delta,
-                                     cur, sd, Af, B_prev, p, decay, gain_m, inv_method, inv_tol, inv_grid, table,
-                                     inv_work, n)
+                B, held = _law_command(k, i, codes[i], Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, Fd, delta,
+                                       kinds, dpar, n)
+                if not held:
+                    B = _inverse_command(i, B, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p, decay, gain_m,
+                                         inv_method, inv_tol, inv_grid, table, inv_work, kinds, dpar, dt)
                 B = _actuate(B, B_act[i], lag, slew, dt)
                 B_act[i] = B
                 B_prev[i] = B
                 if B != fp[i, 3]:
-                    fp[i, 0], fp[i, 1], fp[i, 2] = field_dependent(p, B)
+                    if kinds[i] != _MR_DAMPER:
+                        fp[i, 0], fp[i, 1], fp[i, 2] = field_dependent(p, B)
                     fp[i, 3] = B
                 Bs[k, i] = B
             # the linear part, eliminated: q = w - Ainv L^T F, delta = d0 - S F
@@ -376,12 +428,12 @@ def _make_steps(N: int, M: int, NT: int):
             _matvec_into(L, w, d0, m, n)
             if m == 1:
                 converged, it, res, delta[0], F[0] = _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m,
-                                                                 fd_tangent, S, Sinv, d0[0], delta[0], newton_tol,
-                                                                 newton_max)
+                                                                 fd_tangent, kinds, dpar, dt, S, Sinv, d0[0], delta[0],
+                                                                 newton_tol, newton_max)
             else:
-                converged, it, res = _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, S, Sinv,
-                                                  d0, delta, F, dF, dnew, Fn, dFn, g, step, J, work, newton_tol,
-                                                  newton_max, m)
+                converged, it, res = _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar,
+                                                  dt, S, Sinv, d0, delta, F, dF, dnew, Fn, dFn, g, step, J, work,
+                                                  newton_tol, newton_max, m)
             if not converged:
                 return 1, k, res
             iters[k] = it
@@ -411,7 +463,7 @@ _STEPS_ANY = _make_steps(-1, -1, -1)
 @njit(cache=True, nogil=True, error_model="numpy")
 def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin, mode,
                 Cq, Cv, Cz, G, p, Gm, eta, exact, state0, inv_method, inv_tol, inv_grid, newton_tol, newton_max,
-                tau_B, slew, fd_tangent, paper_start, K, Minv, q0):
+                tau_B, slew, fd_tangent, paper_start, K, Minv, kinds, dpar, q0):
     """Simulate over the road samples ``zg[k, tire]`` at ``t = k dt`` [s], from rest at ``q0`` (the static
     position on the first road samples).
 
@@ -423,7 +475,12 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     device's constant and on field; ``[B_lo, B_hi]`` the field range [T]; ``G`` the gain on
     ``y = Cq q + Cv v + Cz z_g``; ``klin`` [N/m] and ``mode`` (1: ``linear+u``) the desired-force law.
     ``p, Gm, eta, exact, state0``: the material (:attr:`msrubber.materials.model.MSRubber.kernel_arguments`)
-    and each device's initial state. ``tau_B`` [s], ``slew`` [T/s]: the actuator (0 disables). ``fd_tangent``:
+    and each device's initial state (a row per device, at least :data:`MR_DAMPER_STATE` wide). ``kinds``
+    (int64, length m) holds each device's :class:`~msrubber.vehicle.device.DeviceKind`, ``dpar`` (m x
+    :data:`N_DEVICE_PARAMS`, :data:`DEVICE_ROW`) an MR damper's parameters and command range; an MR
+    damper starts at rest at its deflection ``L q0`` (``[x, x', z, y] = [delta0, 0, 0, delta0]``), its
+    commands go where the fields go (``Bconst``, ``Bon``, the returned ``B``), and ``inv_tol``,
+    ``inv_grid`` are its inverse's too. ``tau_B`` [s], ``slew`` [T/s]: the actuator (0 disables). ``fd_tangent``:
     the devices' tangents by finite differences. ``paper_start``: each step starts from Eq. (39)'s
     acceleration (``K`` the stiffness of ``A``, ``Minv`` the inverse of ``M``).
 
@@ -445,8 +502,17 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
         Q[0, d] = q0[d]
     decay, gain_m = maxwell_coefficients(Gm, eta, dt, exact)
     cur = state0.copy()
-    trial = state0.copy()
-    probe = state0.copy()
+    for i in range(m):
+        if kinds[i] == _MR_DAMPER:
+            d0 = 0.0
+            for d in range(n):
+                d0 += L[i, d] * q0[d]
+            cur[i, 0] = d0
+            cur[i, 1] = 0.0
+            cur[i, 2] = 0.0
+            cur[i, 3] = d0
+    trial = cur.copy()
+    probe = cur.copy()
     B_act = np.zeros(m)  # a passive magnet has long been on; a controlled one starts off
     B_prev = np.full(m, -1.0)
     any_force = False
@@ -470,37 +536,38 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     if n == 2 and m == 1 and nt == 1:
         status, fail_k, fail_res = _STEPS_QUARTER(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
-            tau_B, slew, fd_tangent, paper_start, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe, B_act, B_prev,
-            vec, J, work, fp)
+            tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
+            B_act, B_prev, vec, J, work, fp)
     elif n == 4 and m == 2 and nt == 2:
         status, fail_k, fail_res = _STEPS_HALF(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
-            tau_B, slew, fd_tangent, paper_start, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe, B_act, B_prev,
-            vec, J, work, fp)
+            tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
+            B_act, B_prev, vec, J, work, fp)
     elif n == 7 and m == 4 and nt == 4:
         status, fail_k, fail_res = _STEPS_FULL(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
-            tau_B, slew, fd_tangent, paper_start, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe, B_act, B_prev,
-            vec, J, work, fp)
+            tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
+            B_act, B_prev, vec, J, work, fp)
     else:
         status, fail_k, fail_res = _STEPS_ANY(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
-            tau_B, slew, fd_tangent, paper_start, any_force, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe, B_act, B_prev,
-            vec, J, work, fp)
+            tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
+            B_act, B_prev, vec, J, work, fp)
     return Q, V, A, Bs, Fr, Fd, iters, status, fail_k, fail_res
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def run_and_measure(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin,
                     mode, Cq, Cv, Cz, G, p, Gm, eta, exact, state0, inv_method, inv_tol, inv_grid, newton_tol,
-                    newton_max, tau_B, slew, fd_tangent, paper_start, K, Minv, q0, mp, static_load, wk, we):
+                    newton_max, tau_B, slew, fd_tangent, paper_start, K, Minv, kinds, dpar, q0, mp, static_load, wk,
+                    we):
     """:func:`run_vehicle` and then :func:`msrubber.simulation.metrics.run_metrics`, in one compiled call
     (for Monte Carlo: no time series cross into Python). Returns ``(metrics, corner metrics, Newton
     iterations, status, fail_step, fail_residual)``."""
     Q, V, A, B, F, Fd, iters, status, fail_k, fail_res = run_vehicle(
         zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
         Cz, G, p, Gm, eta, exact, state0, inv_method, inv_tol, inv_grid, newton_tol, newton_max, tau_B, slew,
-        fd_tangent, paper_start, K, Minv, q0)
+        fd_tangent, paper_start, K, Minv, kinds, dpar, q0)
     if status != 0:
         return np.full(N_METRICS, np.nan), np.full((L.shape[0], N_CORNER), np.nan), 0, status, fail_k, fail_res
     flat, corners = run_metrics(Q, A, B, zg, dt, L, T, kt, static_load, mp, wk, we)

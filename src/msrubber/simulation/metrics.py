@@ -16,7 +16,8 @@ The definitions (one each; docs/guide/vehicles.md lists them):
   [m] and the dynamic tire load ``k_t (T_i q - z_g) / W_i`` [-] (``W_i`` the corner's static load);
   over the corners: the RMS over every corner (the root mean square of the corners' RMS values) and the
   largest peak, under the quarter car's names;
-* ``coil_energy_J``: ``sum_i sum_k R (B_ik / (T/A))^2 dt`` over steps 1..n-1 (0 for the active law).
+* ``coil_energy_J``: ``sum_i sum_k R (B_ik / (T/A))^2 dt`` over steps 1..n-1 (0 for the active law); an MR
+  damper's coil ``R_i (u_ik a_i)^2`` with its own resistance and current per command ``a_i``.
 """
 
 from __future__ import annotations
@@ -50,13 +51,16 @@ N_CORNER = len(CORNER_LAYOUT)
 _F_VERTICAL, _F_PITCH, _F_ROLL = AXIS_FACTORS["vertical"], AXIS_FACTORS["pitch"], AXIS_FACTORS["roll"]
 
 
-def metric_parameters(body_dofs: dict, seat, actuator, counts: bool) -> np.ndarray:
+def metric_parameters(body_dofs: dict, seat, actuator, counts: bool, devices=()) -> np.ndarray:
     """The ``mp`` vector of :func:`run_metrics`: the body's heave, pitch and roll columns (-1 where the
     body has none), the seat point [m], the coil's resistance [ohm] and field per current [T/A], and
-    whether the coil counts (not for the active law)."""
+    whether the coil counts (not for the active law); then, for each of ``devices`` whose coil is its
+    own (an MR damper), a pair of its device index and ``(R [ohm], current per command [A/A or A/V])``
+    (:meth:`msrubber.vehicle.device.MRDamperDevice.coil`)."""
+    own = [(i, *d.coil()) for i, d in enumerate(devices) if hasattr(d, "coil")]
     return np.array([body_dofs["heave"], body_dofs.get("pitch", -1), body_dofs.get("roll", -1), float(seat[0]),
-                     float(seat[1]), actuator.resistance, actuator.tesla_per_ampere, 1.0 if counts else 0.0],
-                    dtype=float)
+                     float(seat[1]), actuator.resistance, actuator.tesla_per_ampere, 1.0 if counts else 0.0]
+                    + [float(v) for row in own for v in row], dtype=float)
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -140,10 +144,16 @@ def run_metrics(Q, A, B, zg, dt, L, T, kt, static_load, mp, wk, we):
     energy = 0.0
     if counts != 0.0:
         for i in range(m):
+            Ri = R
+            per = 0.0  # current per command of a device with a coil of its own; 0: the field actuator's coil
+            for j in range(8, mp.shape[0], 3):
+                if int(mp[j]) == i:
+                    Ri = mp[j + 1]
+                    per = mp[j + 2]
             e = 0.0
             for k in range(1, nsteps):
-                c = B[k, i] / tpa
-                e += R * c * c
+                c = B[k, i] * per if per > 0.0 else B[k, i] / tpa
+                e += Ri * c * c
             energy += e * dt
     out[18] = energy
     return out, corners

@@ -30,11 +30,13 @@ from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
 from ..vehicle.comfort import _wk_design
 from ..vehicle.device import EQ30_MODULUS
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_hinf_plant
-from .engine import KernelRun, KernelStatus, run_and_measure, run_vehicle
+from ..vehicle.device import DeviceKind
+from .engine import MR_DAMPER_STATE, N_DEVICE_PARAMS, KernelRun, KernelStatus, run_and_measure, run_vehicle
 from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict, run_metrics
 from .options import IntegratorOptions
 
-__all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "start_position", "road_inputs",
+__all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "device_arrays", "start_position",
+           "road_inputs",
            "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
 
 
@@ -161,7 +163,10 @@ def engine_arguments(model: VehicleModel, laws: LawArrays, material: MSRubber, i
     Af = np.array([d.force_per_stress for d in model.devices])
     sd = np.array([d.strain_per_deflection for d in model.devices])
     p, Gm, eta, exact = material.kernel_arguments
-    state0 = np.tile(np.array(material.initial_state().vector), (model.n_devices, 1))
+    ms_state = np.array(material.initial_state().vector)
+    state0 = np.zeros((model.n_devices, max(ms_state.size, MR_DAMPER_STATE)))
+    state0[:, :ms_state.size] = ms_state  # an MR damper's row: the engine sets it from the start position
+    kinds, dpar = device_arrays(model, dt)
     opts = inverse_options
     f = np.ascontiguousarray
     return (dt, f(model.M), f(C), f(model.L), f(model.body_rows), f(model.T), f(model.k_tire), Af, sd, f(Ainv),
@@ -171,7 +176,21 @@ def engine_arguments(model: VehicleModel, laws: LawArrays, material: MSRubber, i
             f(laws.G, dtype=float), p, Gm, eta, exact, state0, _method_code(inverse_method), float(opts.tol),
             int(opts.n_grid), float(integrator.newton_tol), int(integrator.newton_max), float(actuator.tau_B),
             actuator.kernel_slew, integrator.tangent == "fd", bool(integrator.paper_start), f(K),
-            f(np.linalg.inv(model.M)))
+            f(np.linalg.inv(model.M)), kinds, dpar)
+
+
+def device_arrays(model: VehicleModel, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each device's :class:`~msrubber.vehicle.device.DeviceKind` (int64) and its row of the engine's
+    ``dpar`` (:data:`~msrubber.simulation.engine.DEVICE_ROW`: an MR damper's Bouc-Wen parameters, its
+    substeps of ``dt`` [s] and its command range; zeros for an MS-rubber device)."""
+    m = model.n_devices
+    kinds = np.array([int(d.kind) for d in model.devices], dtype=np.int64)
+    dpar = np.zeros((m, N_DEVICE_PARAMS))
+    for i, d in enumerate(model.devices):
+        if d.kind is DeviceKind.MR_DAMPER:
+            dpar[i, :-3] = d.parameters.as_array()
+            dpar[i, -3:] = (d.substeps(dt), 0.0, d.command_max)
+    return kinds, dpar
 
 
 def start_position(model: VehicleModel, zg: np.ndarray) -> np.ndarray:
@@ -252,7 +271,7 @@ class VehicleResult:
         rotations and per-corner values), by the same compiled function as Monte Carlo uses."""
         mdl, dt, f = self.model, self.dt, np.ascontiguousarray
         counts = not (self.strategy in LAWS and LAWS[self.strategy].code is Law.ACTIVE)
-        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts)
+        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts, mdl.devices)
         flat, corners = run_metrics(f(self.q), f(self.a), f(self.field_T), f(self.road_m), dt, mdl.L, mdl.T, mdl.k_tire,
                                     mdl.static_load, mp, _wk_design(dt), _wk_design(dt, "We"))
         return metrics_dict(mdl, flat, corners)
@@ -411,20 +430,25 @@ class VehicleSimulation:
                              f"(got {dict(zip(names, out))})")
         return out
 
-    def constants(self) -> LawConstants:
-        """The numbers that the laws read (:class:`~msrubber.control.laws.LawConstants`)."""
+    def constants(self, device=None) -> LawConstants:
+        """The numbers that the laws read (:class:`~msrubber.control.laws.LawConstants`). For an MR damper
+        (``device``) the range is its command range, and ``passive-on`` and ``skyhook`` use its top
+        (``passive_field`` and ``skyhook_field`` are an MS rubber's fields [T])."""
         opts = self.inverse_options
-        return LawConstants(float(opts.B_lower), float(opts.B_upper), PAPER_K if self.gain is None else self.gain,
-                            self.c_sky, self.c_ground, self.hybrid_alpha, self.passive_field, self.skyhook_field,
-                            self.lqr_gain)
+        gain = PAPER_K if self.gain is None else self.gain
+        if device is not None and device.kind is DeviceKind.MR_DAMPER:
+            return LawConstants(0.0, float(device.command_max), gain, self.c_sky, self.c_ground, self.hybrid_alpha,
+                                None, None, self.lqr_gain)
+        return LawConstants(float(opts.B_lower), float(opts.B_upper), gain, self.c_sky, self.c_ground,
+                            self.hybrid_alpha, self.passive_field, self.skyhook_field, self.lqr_gain)
 
     def _law(self, s: str, m: int):
-        """``(code, field, measured outputs, G)`` of one law at every corner (G: m x ny), from the law table
+        """``(code, measured outputs, G)`` of one law at every corner (G: m x ny), from the law table
         (:data:`~msrubber.control.laws.LAWS`)."""
         spec = law(s)
         c = self.constants()
         if spec.code in (Law.CONSTANT_FIELD, Law.SKYHOOK_ON_OFF):
-            return spec.code, spec.field_of(c), (), np.zeros((m, 0))
+            return spec.code, (), np.zeros((m, 0))
         meas = spec.measure
         try:
             g = np.asarray(spec.gain(c), dtype=float).ravel()
@@ -435,7 +459,7 @@ class VehicleSimulation:
             raise ParameterError(f"gain has {g.size} entries; give {k} finite gains ({', '.join(meas)}) for every "
                                  f"corner or a full {m} x {k * m} gain")
         G = g.reshape(m, k * m) if g.size == k * m * m and m > 1 else _decentralised(g, m)
-        return spec.code, 0.0, meas, G
+        return spec.code, meas, G
 
     def _strategy_arrays(self):
         mdl = self.model
@@ -458,13 +482,14 @@ class VehicleSimulation:
         # one block of sensors per distinct strategy; each device's row of G reads its own strategy's block
         blocks_q, blocks_v, blocks_z, blocks_G = [], [], [], []
         for s in dict.fromkeys(per_device):  # distinct, in device order
-            code, b_const, meas, G_s = self._law(s, m)
+            code, meas, G_s = self._law(s, m)
             rows = np.array([st == s for st in per_device])
             codes[rows] = code
-            if code == Law.CONSTANT_FIELD:
-                Bconst[rows] = b_const
-            elif code == Law.SKYHOOK_ON_OFF:
-                Bon[rows] = b_const
+            for i in np.flatnonzero(rows):  # each device's field (an MR damper's command) in its own range
+                if code == Law.CONSTANT_FIELD:
+                    Bconst[i] = law(s).field_of(self.constants(mdl.devices[i]))
+                elif code == Law.SKYHOOK_ON_OFF:
+                    Bon[i] = law(s).field_of(self.constants(mdl.devices[i]))
             if meas:
                 Cq_s, Cv_s, Cz_s = vehicle_sensors(mdl, meas)
                 blocks_q.append(Cq_s)
@@ -509,7 +534,7 @@ class VehicleSimulation:
         zg, dt, args = self._prepared(road, right_road)
         mdl = self.model
         counts = not any(LAWS[s].code is Law.ACTIVE for s in self.device_strategy_names())
-        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts)
+        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts, mdl.devices)
         flat, corners, _, status, fail_k, fail_res = run_and_measure(
             zg, *args, mp, mdl.static_load, _wk_design(dt), _wk_design(dt, "We"))
         if status != 0:

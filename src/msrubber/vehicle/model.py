@@ -26,20 +26,27 @@ up positive) [rad].
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 
+from .._io import read_json
 from ..exceptions import ParameterError
 from ..limits import check_vehicle_value
-from .device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
+from ..mrdamper.parameters import BoucWenParameters, load_bouc_wen
+from ..parameter_sets import available_damper_parameter_sets, get_damper_parameter_set
+from .device import DEVICE_TYPES, EQ30_MODULUS, WANG2021_DEVICE, MRDamperDevice, MSRubberDevice
 from .quarter_car import WANG2021_QUARTER_CAR
 
 __all__ = ["VehicleModel", "quarter_vehicle", "half_vehicle", "full_vehicle", "vehicle_from_dict", "load_vehicle",
-           "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS", "load_device"]
+           "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS", "load_device",
+           "inline_device_files"]
 
 GRAVITY = 9.80665
 _DEVICE_KEYS = ("layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")
+_MR_DAMPER_KEYS = ("type", "parameters", "command_max", "parallel_stiffness", "damping", "max_substep",
+                   "coil_resistance")
 
 #: Project Chrono's generic vehicle (projectchrono/chrono, data/vehicle/generic/chassis/Chassis.json and
 #: vehicle/Vehicle_DoubleWishbones.json): sprung mass [kg], roll and pitch inertia [kg m^2], axles at
@@ -115,13 +122,22 @@ def _positive(name, v, allow_zero=False):
                                error=ParameterError)
 
 
-def _device(spec, where: str) -> MSRubberDevice:
+def _device(spec, where: str):
+    """A device from a vehicle file's ``device`` object: ``type`` ``ms-rubber`` (the default; the keys of
+    :data:`_DEVICE_KEYS`) or ``mr-damper`` (:data:`_MR_DAMPER_KEYS`)."""
     if spec is None:
         return WANG2021_DEVICE
-    if isinstance(spec, MSRubberDevice):
+    if isinstance(spec, (MSRubberDevice, MRDamperDevice)):
         return spec
     if not isinstance(spec, Mapping):
-        raise ParameterError(f"{where}.device must be an object with the keys {', '.join(_DEVICE_KEYS)}")
+        raise ParameterError(f"{where}.device must be an object with the keys {', '.join(_DEVICE_KEYS)} (or type "
+                             "'mr-damper' and its keys)")
+    kind = spec.get("type", "ms-rubber")
+    if kind not in DEVICE_TYPES:
+        raise ParameterError(f"{where}.device.type = {kind!r}; choose {' or '.join(DEVICE_TYPES)}")
+    if kind == "mr-damper":
+        return _mr_damper(spec, where)
+    spec = {k: v for k, v in spec.items() if k != "type"}
     unknown = [k for k in spec if k not in _DEVICE_KEYS]
     if unknown:
         raise ParameterError(f"{where}.device: unknown key {unknown[0]!r}; expected {', '.join(_DEVICE_KEYS)}")
@@ -133,17 +149,50 @@ def _device(spec, where: str) -> MSRubberDevice:
         raise ParameterError(f"{where}.device: {exc}") from None
 
 
-def load_device(spec) -> MSRubberDevice:
-    """A device from a mapping with the device keys, or from a JSON file that holds such an object (or a
-    quarter-car vehicle file, whose ``device`` it takes)."""
-    if isinstance(spec, (MSRubberDevice, Mapping)) or spec is None:
-        return _device(spec, "device")
-    from .._io import read_json
+def _mr_damper(spec: Mapping, where: str) -> MRDamperDevice:
+    """An MR damper from its ``device`` object (see :data:`_MR_DAMPER_KEYS`)."""
+    unknown = [k for k in spec if k not in _MR_DAMPER_KEYS]
+    if unknown:
+        raise ParameterError(f"{where}.device: unknown key {unknown[0]!r} for an mr-damper; expected "
+                             f"{', '.join(_MR_DAMPER_KEYS[1:])}")
+    if "parameters" not in spec:
+        raise ParameterError(f"{where}.device: an mr-damper needs 'parameters' (a built-in set: "
+                             f"{', '.join(available_damper_parameter_sets())}; a parameter file; or an object)")
+    par = spec["parameters"]
+    command_max = spec.get("command_max")
+    try:
+        if isinstance(par, Mapping):
+            params = BoucWenParameters.from_dict(par, origin=f"{where}.device.parameters")
+        elif isinstance(par, str) and par in available_damper_parameter_sets():
+            params, default_max = get_damper_parameter_set(par)
+            command_max = default_max if command_max is None else command_max
+        elif isinstance(par, (str, Path)):
+            params = load_bouc_wen(par)
+        else:
+            raise ParameterError(f"{where}.device.parameters = {par!r}: give a set's name, a file or an object")
+        if command_max is None:
+            raise ParameterError(f"{where}.device: give command_max, the top of the damper's command range "
+                                 f"[{params.command_unit}]")
+        kw = {k: spec[k] for k in ("parallel_stiffness", "damping", "max_substep", "coil_resistance") if k in spec}
+        for k in ("parallel_stiffness", "damping"):
+            if k in kw:
+                kw[k] = _positive(f"{where}.device.{k}", kw[k], allow_zero=True)
+        return MRDamperDevice(params, command_max, **kw)
+    except ParameterError as exc:
+        msg = str(exc)
+        raise ParameterError(msg if msg.startswith(where) else f"{where}.device: {msg}") from None
 
+
+def load_device(spec):
+    """A device (:class:`MSRubberDevice` or :class:`MRDamperDevice`) from a mapping with the device keys,
+    or from a JSON file that holds such an object (or a quarter-car vehicle file, whose ``device`` it
+    takes; an MR damper's parameter file is found relative to the file)."""
+    if isinstance(spec, (MSRubberDevice, MRDamperDevice, Mapping)) or spec is None:
+        return _device(spec, "device")
     data = read_json(spec, "device file", ParameterError)
     if isinstance(data, Mapping) and "device" in data:
         data = data["device"]
-    return _device(data, str(spec))
+    return _device(inline_device_files({"device": data}, Path(spec).parent)["device"], str(spec))
 
 
 def _assemble(type_, dof_names, masses, body_dofs, corners, source):
@@ -308,10 +357,27 @@ def load_vehicle(spec) -> VehicleModel:
         return vehicle_from_dict(spec, origin=str(spec.get("name") or "vehicle"))
     if spec in BUILTIN_VEHICLES:
         return builtin_vehicle(spec)
-    from .._io import read_json
-
     data = read_json(spec, "vehicle file", ParameterError)
-    return vehicle_from_dict(data, origin=str(spec))
+    return vehicle_from_dict(inline_device_files(data, Path(spec).parent), origin=str(spec))
+
+
+def inline_device_files(data, base) -> object:
+    """``data`` (a vehicle file's mapping) with each MR damper's parameter file (``device.parameters``, a
+    path that is not a built-in set's name; a relative one is taken from ``base``, the folder of the file
+    that names it) replaced by its content, so that the mapping stands alone (a Monte Carlo job's hash
+    covers the damper)."""
+    if not isinstance(data, Mapping):
+        return data
+    out = dict(data)
+    for key, value in data.items():
+        if key == "device" and isinstance(value, Mapping) and isinstance(value.get("parameters"), str):
+            name = value["parameters"]
+            if name not in available_damper_parameter_sets():
+                path = Path(name) if Path(name).is_absolute() else Path(base) / name
+                out[key] = {**value, "parameters": load_bouc_wen(path).to_dict()}
+        elif isinstance(value, Mapping):
+            out[key] = inline_device_files(value, base)
+    return out
 
 
 #: bound on the norm of a designed vehicle gain [plant units]: the vehicle plant's infimum is approached

@@ -1,0 +1,169 @@
+"""The MR damper (Bouc-Wen, Spencer et al. 1997) as a vehicle device in the one engine, beside MS rubber.
+
+Independent checks: the quarter car with the damper against a stiff ODE solver (scipy's Radau on the
+continuous equations, written here), the damper's force in a car against the damper kernel driven by the
+car's own deflection history, dissipation, each law's command in the damper's range, and the vehicle
+file's errors.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy.integrate import solve_ivp
+
+from msrubber.cli import cli
+from msrubber.exceptions import ParameterError
+from msrubber.mrdamper.kernels import simulate_path
+from msrubber.parameter_sets import spencer1997
+from msrubber.roads import RoadProfile, bump_road
+from msrubber.simulation.vehicle import VehicleSimulation
+from msrubber.vehicle.device import MRDamperDevice
+from msrubber.vehicle.model import load_vehicle, vehicle_from_dict
+
+SPENCER = spencer1997.damper
+QUARTER_MR = {"type": "quarter", "device": {"type": "mr-damper", "parameters": "spencer1997"}}
+
+
+def _smooth_road(duration=0.6, dt=1e-4, height=0.03, f=3.0):
+    """A raised-cosine bump of one period 1/f [s], smooth enough for a stiff ODE solver."""
+    t = np.arange(int(round(duration / dt)) + 1) * dt
+    z = np.where(t < 1 / f, 0.5 * height * (1 - np.cos(2 * np.pi * f * t)), 0.0)
+    return RoadProfile(t, z, "file", "raised cosine"), (lambda s: 0.5 * height * (1 - np.cos(2 * np.pi * f * s))
+                                                         if s < 1 / f else 0.0)
+
+
+def _radau_quarter_car(zg, duration, u, model, dev):
+    """The quarter car with the damper, written from Spencer's equations as one ODE (states z_s, z_t, their
+    rates, Bouc-Wen z and y) and solved by Radau: ``m_s z_s'' = -k_p x - c_p x' - F``, ``m_t z_t'' = k_p x
+    + c_p x' + F - k_t (z_t - z_g)``, ``F = c1 y' + k1 x`` (the preload left out), x = z_s - z_t."""
+    p = dev.parameters
+    alpha, c0, c1 = p.alpha_a + p.alpha_b * u, p.c0a + p.c0b * u, p.c1a + p.c1b * u
+    ms, mt = model.M[0, 0], model.M[1, 1]
+    kp, cp, kt = dev.parallel_stiffness, dev.damping, model.k_tire[0]
+
+    def rhs(t, s):
+        zs, zt, vs, vt, z, y = s
+        x, xd = zs - zt, vs - vt
+        yd = (alpha * z + c0 * xd + p.k0 * (x - y)) / (c0 + c1)
+        w = xd - yd
+        zd = -p.gamma * abs(w) * z * abs(z) ** (p.n - 1) - p.beta * w * abs(z) ** p.n + p.A * w
+        F = c1 * yd + p.k1 * x
+        return [vs, vt, (-kp * x - cp * xd - F) / ms, (kp * x + cp * xd + F - kt * (zt - zg(t))) / mt, zd, yd]
+
+    t_eval = np.linspace(0.0, duration, 601)
+    sol = solve_ivp(rhs, (0.0, duration), np.zeros(6), method="Radau", rtol=1e-10, atol=1e-12, t_eval=t_eval,
+                    max_step=2e-4)
+    assert sol.success
+    return sol.t, sol.y
+
+
+@pytest.mark.parametrize("strategy,u", [("passive-off", 0.0), ("passive-on", spencer1997.COMMAND_MAX_V)])
+def test_the_quarter_car_with_an_mr_damper_agrees_with_a_stiff_ode_solver(strategy, u):
+    road, zg = _smooth_road()
+    dev = MRDamperDevice(SPENCER, spencer1997.COMMAND_MAX_V, max_substep=1e-5)
+    model = vehicle_from_dict({"type": "quarter", "device": dev})
+    res = VehicleSimulation(model, strategy, road).run()
+    t, y = _radau_quarter_car(zg, 0.6, u, model, dev)
+    idx = np.rint(t / road.dt).astype(int)
+    for engine, ref in ((res.q[idx, 0], y[0]), (res.q[idx, 1], y[1]), (res.v[idx, 0], y[2])):
+        assert np.max(np.abs(engine - ref)) < 3e-5 * np.max(np.abs(ref)), strategy  # measured: 6e-6
+    assert np.all(res.field_T[1:, 0] == u)
+
+
+def test_the_dampers_force_in_a_car_is_the_damper_kernels_force_on_the_cars_deflection():
+    """A half car, MS rubber at the front and the damper at the rear under on-off skyhook: the rear force
+    equals the damper model run alone on the rear's deflection, Newmark rate and applied command."""
+    spec = {"type": "half", "body_mass": 1043.0, "pitch_inertia": 1478.0, "front_distance": 1.194,
+            "rear_distance": 1.306, "rear": {"device": {"type": "mr-damper", "parameters": "spencer1997"}}}
+    model = vehicle_from_dict(spec)
+    res = VehicleSimulation(model, "skyhook", bump_road(duration=1.0)).run()
+    rear = model.device_names.index("rear")
+    dev = model.devices[rear]
+    x = res.q @ model.L[rear]
+    xd = res.v @ model.L[rear]
+    u = res.field_T[:, rear]
+    assert set(np.unique(u[1:])) == {0.0, spencer1997.COMMAND_MAX_V}  # on-off between the damper's bounds
+    F, _, bad = simulate_path(x[1:], xd[1:], u[1:], res.dt, dev.substeps(res.dt), SPENCER.as_array(),
+                              np.array([x[0], xd[0], 0.0, x[0]]))
+    assert bad == 0
+    np.testing.assert_allclose(res.device_force[1:, rear], F - SPENCER.f0, rtol=0, atol=1e-6 * np.max(np.abs(F)))
+    # the front is the MS rubber: its field is in tesla, on-off between 0 and the top of the field range
+    assert np.max(res.field_T[:, 1 - rear]) == pytest.approx(0.83, abs=0.02)
+
+
+@pytest.mark.parametrize("strategy", ["passive-off", "passive-on", "skyhook", "hinf", "skyhook-continuous",
+                                      "groundhook", "hybrid"])
+def test_every_law_runs_with_the_damper_and_its_commands_stay_in_range_and_it_dissipates(strategy):
+    model = load_vehicle(QUARTER_MR)
+    res = VehicleSimulation(model, strategy, bump_road(duration=1.0)).run()
+    u = res.field_T[:, 0]
+    assert np.all((u >= 0.0) & (u <= spencer1997.COMMAND_MAX_V))
+    # the damper's work on the car over the run: the Bouc-Wen loop dissipates (its power integrated, less the
+    # elastic k1 part, whose work is a potential)
+    x = res.q @ model.L[0]
+    xd = res.v @ model.L[0]
+    F = res.device_force[:, 0] - SPENCER.k1 * x
+    work = np.sum(0.5 * (F[1:] * xd[1:] + F[:-1] * xd[:-1])) * res.dt
+    assert work > 0.0
+    d = res.to_dict()
+    assert np.isfinite(d["rms"]["body_acceleration"])
+    if strategy == "passive-off":
+        assert d["coil_energy_J"] == 0.0
+    if strategy == "passive-on":  # u^2 / R over the run
+        assert d["coil_energy_J"] == pytest.approx(2.25**2 / 4.0 * 1.0, rel=1e-9)
+
+
+def test_the_semi_active_force_law_gets_its_force_from_the_dampers_inverse():
+    """Where the command is inside its range, the damper's force on the step equals the desired force up to the
+    inverse's prediction of the deflection (the force is commanded on the predicted deflection, then the
+    deflection moves by Newton): the median mismatch is small compared with the force."""
+    model = load_vehicle(QUARTER_MR)
+    res = VehicleSimulation(model, "skyhook-continuous", bump_road(duration=0.5), force_mode="u").run()
+    u = res.field_T[1:, 0]
+    inside = (u > 1e-3) & (u < spencer1997.COMMAND_MAX_V - 1e-3)
+    assert inside.sum() > 20
+    err = np.abs(res.device_force[1:, 0] - res.desired_force[1:, 0])[inside]
+    assert np.median(err) < 0.05 * np.median(np.abs(res.desired_force[1:, 0][inside]))
+
+
+def test_the_damper_tangent_options_agree():
+    model = load_vehicle(QUARTER_MR)
+    from msrubber.simulation.options import IntegratorOptions
+
+    a = VehicleSimulation(model, "hinf", bump_road(duration=0.5)).run()
+    b = VehicleSimulation(model, "hinf", bump_road(duration=0.5), integrator=IntegratorOptions(tangent="fd")).run()
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)
+
+
+def test_the_damper_in_a_vehicle_file_and_on_the_command_line(tmp_path):
+    bw = tmp_path / "damper.json"
+    bw.write_text(json.dumps(SPENCER.to_dict()))
+    (tmp_path / "car.json").write_text(json.dumps(
+        {"type": "quarter", "device": {"type": "mr-damper", "parameters": "damper.json", "command_max": 2.25}}))
+    model = load_vehicle(str(tmp_path / "car.json"))  # the parameter file relative to the vehicle file
+    assert model.devices[0].parameters == SPENCER.__class__.from_dict(SPENCER.to_dict())
+    r = CliRunner().invoke(cli, ["simulate", "--vehicle", str(tmp_path / "car.json"), "--strategy", "skyhook",
+                                 "--json", "--duration", "0.5"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["vehicle"] == "quarter" and d["rms"]["body_acceleration"] > 0
+
+
+@pytest.mark.parametrize("device,message", [
+    ({"type": "mr-damper"}, "needs 'parameters'"),
+    ({"type": "mr-damper", "parameters": "nope"}, "nope"),
+    ({"type": "mr-damper", "parameters": "spencer1997", "layers": 4}, "unknown key 'layers'"),
+    ({"type": "mr-damper", "parameters": "spencer1997", "command_max": -1.0}, "command_max"),
+    ({"type": "mr-damper", "parameters": "spencer1997", "command_max": float("nan")}, "command_max"),
+    ({"type": "mr-damper", "parameters": "spencer1997", "parallel_stiffness": -5.0}, "parallel_stiffness"),
+    ({"type": "mr-damper", "parameters": {**SPENCER.to_dict(), "c1b": -1e5}, "command_max": 2.0}, "c1"),
+    ({"type": "mr-damper", "parameters": {**SPENCER.to_dict()}}, "command_max"),
+    ({"type": "magnet"}, "type"),
+])
+def test_a_bad_damper_in_a_vehicle_file_is_refused_by_name(device, message):
+    with pytest.raises(ParameterError, match=message):
+        vehicle_from_dict({"type": "quarter", "device": device})
