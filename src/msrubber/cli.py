@@ -713,9 +713,12 @@ def _track_options(f):
                      show_default=True,
                      help="Full car on a random road: the right track the same as the left, independent, or "
                           "correlated by the isotropic coherence of Dodds & Robson (1973) over the track width.")(f)
-    f = click.option("--vehicle", default="quarter", show_default=True, metavar="quarter|half|full|FILE.json",
+    f = click.option("--vehicle", default="quarter", show_default=True,
+                     metavar="quarter|half|full|quarter-mr|half-mr|full-mr|FILE.json",
                      help="The vehicle: the paper's quarter car, the built-in half or full car (Project Chrono's "
-                          "generic chassis with the paper's corners), or a vehicle file (docs/data-format.md).")(f)
+                          "generic chassis with the paper's corners), the same three with Spencer et al.'s (1997) MR "
+                          "damper at every corner in place of the MS rubber (-mr), or a vehicle file "
+                          "(docs/data-format.md; a device of type mr-damper for your own damper).")(f)
     return f
 
 
@@ -950,7 +953,7 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
     from .control.strategies import ALL_STRATEGIES
     from .experiments import MonteCarloConfig
     from .roads import iso8608_gq
-    from .vehicle.model import BUILTIN_VEHICLES, load_vehicle
+    from .vehicle.model import load_vehicle
 
     if road_class and gq is not None:
         raise click.UsageError("give either --class or --gq, not both")
@@ -966,11 +969,8 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
             raise click.UsageError("--device-strategy needs a half or full car (--vehicle)")
         return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                                 duration=duration, seed=seed, K=tuple(_gain(gain, seed)))
-    if vehicle not in BUILTIN_VEHICLES:  # the job stores the file's content (its hash covers it)
-        from ._io import read_json
-        from .exceptions import ParameterError
-
-        vehicle = read_json(vehicle, "vehicle file", ParameterError)
+    # a vehicle file: the job reads it once and stores its content, an MR damper's parameter file inlined (the
+    # job's hash covers both)
     K = _vehicle_gain(gain, seed, load_vehicle(vehicle)) if {"hinf", "active"} & set(names) else PAPER_HINF_K
     return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                             duration=duration, seed=seed, K=K, vehicle=vehicle, tracks=tracks,

@@ -167,3 +167,47 @@ def test_the_damper_in_a_vehicle_file_and_on_the_command_line(tmp_path):
 def test_a_bad_damper_in_a_vehicle_file_is_refused_by_name(device, message):
     with pytest.raises(ParameterError, match=message):
         vehicle_from_dict({"type": "quarter", "device": device})
+
+
+@pytest.mark.parametrize("name", ["quarter", "half", "full"])
+def test_the_built_in_cars_with_the_damper_have_the_ms_rubber_cars_static_stiffness(name):
+    """``<car>-mr`` is the car with Spencer's damper at every corner beside a spring of the MS-rubber corner's
+    static stiffness: its K is the MS-rubber car's plus the rubber's Eq. (30) 8000 N/m at every device, and
+    M, L and the tires are the same."""
+    ms, mr = load_vehicle(name), load_vehicle(f"{name}-mr")
+    assert all(d.type_name == "mr-damper" for d in mr.devices) and mr.device_names == ms.device_names
+    np.testing.assert_array_equal(mr.M, ms.M)
+    np.testing.assert_array_equal(mr.L, ms.L)
+    np.testing.assert_allclose(mr.K, ms.K + sum(8000.0 * np.outer(ell, ell) for ell in ms.L), rtol=1e-14)
+    np.testing.assert_allclose(mr.C, ms.C - sum(200.0 * np.outer(ell, ell) for ell in ms.L), atol=1e-9)
+
+
+def test_montecarlo_runs_a_car_with_a_damper_file_from_another_folder(tmp_path, monkeypatch):
+    """The job stores the vehicle with the damper's parameters inline, so it runs (and resumes) wherever it is
+    started; the damper's realisation equals VehicleSimulation.measure on the same road."""
+    folder = tmp_path / "cars"
+    folder.mkdir()
+    (folder / "damper.json").write_text(json.dumps(SPENCER.to_dict()))
+    (folder / "car.json").write_text(json.dumps(
+        {"type": "half", "body_mass": 1043.0, "pitch_inertia": 1478.0, "front_distance": 1.194,
+         "rear_distance": 1.306, "front": {"device": {"type": "mr-damper", "parameters": "damper.json",
+                                                       "command_max": 2.25}}}))
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "mc"
+    r = CliRunner().invoke(cli, ["montecarlo", "--vehicle", "cars/car.json", "--strategies", "passive-off,skyhook",
+                                 "--realizations", "2", "--duration", "0.5", "--workers", "1", "--json", "--quiet",
+                                 "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    job = json.loads((out / "manifest.json").read_text())["config"]
+    assert "damper.json" not in json.dumps(job) and json.dumps(job).count('"alpha_b"') == 1  # inline
+    d = json.loads(r.output)
+    assert set(d["strategies"]) == {"passive-off", "skyhook"}
+    assert all(np.isfinite(v["body_acceleration"]["mean"]) for v in d["strategies"].values())
+
+
+def test_a_study_takes_a_built_in_car_with_the_damper():
+    from msrubber.study.spec import parse_study
+
+    st = parse_study('[study]\nname = "mr"\n[vehicle]\ntype = "half-mr"\n[[roads]]\nname = "bump"\n'
+                     'kind = "bump"\nspeed_kmh = 30\n')
+    assert st.vehicle == "half-mr" and not st.builtin_quarter

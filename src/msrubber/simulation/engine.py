@@ -1,4 +1,5 @@
-"""The one simulation engine: any vehicle, n degrees of freedom, m MS-rubber devices (or active actuators).
+"""The one simulation engine: any vehicle, n degrees of freedom, m devices (MS-rubber mounts, MR dampers, or
+active actuators).
 
 ``M q'' + C q' + K q + L^T F = T^T diag(k_t) z_g`` (:mod:`msrubber.vehicle.model`; the quarter car of Sec.
 3.2, Eqs. 32-37, is its n = 2, m = 1 instance), integrated by Newmark's average acceleration (Eqs. 39-46).
@@ -8,12 +9,18 @@ eliminated exactly: ``q = A^-1 (r - L^T F)``, so the unknowns are the m device d
 
     g(delta) = delta - L A^-1 r + S F(delta) = 0,      S = L A^-1 L^T
 
-solved by Newton (Eq. 47) with Jacobian ``I + S diag(dF/ddelta)`` (each device's tangent from the material
-kernel, or by finite differences) and, for several devices, a backtracking line search on the force
+solved by Newton (Eq. 47) with Jacobian ``I + S diag(dF/ddelta)`` (each device's tangent from its kernel,
+or by finite differences) and, for several devices, a backtracking line search on the force
 residual ``S^-1 g``; for one device ``g`` is increasing and a bracket keeps the iteration safe at friction
 kinks (:func:`msrubber.integrators.newton.safeguarded_step`). The field of each device comes from its law
 (:class:`msrubber.control.laws.Law`, ``codes[i]``) and the inverse model, held over the step, through
 the actuator's lag and slew limit.
+
+Devices (``kinds[i]``, :class:`~msrubber.vehicle.device.DeviceKind`): 0 the MS rubber (the material step of
+:mod:`msrubber.materials.kernels` at the device's field; its inverse, Eqs. 12-18); 1 the MR damper (the
+Bouc-Wen step of :mod:`msrubber.mrdamper.kernels` at the device's command, its rate from Newmark's
+velocities, its preload left out; its inverse ``required_current``; docs/interpretations.md D4). An MR
+damper's "field" is its command (current or voltage) wherever a field is read or returned.
 
 Laws: 0 constant field; 1 on-off skyhook on the body velocity at the corner; 2 desired force
 ``u_i = (G y)_i`` through the inverse model (``y = Cq q + Cv v + Cz z_g`` on the previous step; plus

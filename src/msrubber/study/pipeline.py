@@ -30,6 +30,7 @@ from ..exceptions import InputError
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import available_parameter_sets
 from ..vehicle.actuator import FieldActuator
+from ..vehicle.model import BUILTIN_VEHICLES, inline_device_files
 from .build import ControlSetup, GainChoice, build_road, design_gain, lqr_gain_for, resolve_parameters, run_strategies
 from .spec import RoadSpec, Study, load_study
 
@@ -249,12 +250,13 @@ def _material_stage(study: Study, cache: _Cache, say, vehicle="quarter") -> tupl
 
 
 def _vehicle_spec(study: Study):
-    """The vehicle as a job value: a built-in name, or the file's mapping (hashed by content)."""
-    if study.vehicle in ("quarter", "half", "full"):
+    """The vehicle as a job value: a built-in name, or the file's mapping with its MR dampers' parameter
+    files inline (hashed by content)."""
+    if study.vehicle in BUILTIN_VEHICLES:
         return study.vehicle
     from ..exceptions import ParameterError
 
-    return read_json(study.vehicle, "vehicle file", ParameterError)
+    return inline_device_files(read_json(study.vehicle, "vehicle file", ParameterError), Path(study.vehicle).parent)
 
 
 def _hinf_stage(study: Study, vehicle, cache: _Cache, say) -> tuple[dict | None, StageRecord]:
@@ -505,7 +507,7 @@ def _report(res: StudyResult, figures: dict, vtype: str) -> str:
     L += ["", "| parameter | value |", "|---|---|"]
     L += [f"| {k} | {v:.6g} |" for k, v in res.parameters.to_dict().items() if isinstance(v, (int, float))]
     L += ["", "## Vehicle and control", "",
-          f"- vehicle: {st.vehicle if st.vehicle in ('quarter', 'half', 'full') else Path(st.vehicle).name} "
+          f"- vehicle: {st.vehicle if st.vehicle in BUILTIN_VEHICLES else Path(st.vehicle).name} "
           f"({vtype} car)",
           f"- strategies: {', '.join(st.strategies)}",
           f"- field range: [{st.field_range_T[0]:g}, {st.field_range_T[1]:g}] T (passive-off at the lower bound); "

@@ -28,6 +28,7 @@ from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
 from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
 from ..roads import road_from_csv
+from ..vehicle.model import BUILTIN_VEHICLES, load_vehicle
 
 __all__ = ["Study", "RoadSpec", "StudyError", "load_study", "parse_study", "study_template", "paper_study_text",
            "ROAD_KINDS", "GAINS"]
@@ -568,8 +569,6 @@ def _deep(sec: _Section, name: str, value: str, read) -> None:
 def _vehicle_type(spec: str) -> str:
     if spec in ("quarter", "half", "full"):
         return spec
-    from ..vehicle.model import load_vehicle
-
     return load_vehicle(spec).type
 
 
@@ -604,7 +603,7 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     if veh.has("type") and veh.has("file"):
         veh.fail("file", veh.data["file"], "give either vehicle.type or vehicle.file, not both")
     vfile = veh.path_value("file", base)
-    vehicle = vfile if vfile is not None else veh.text("type", "quarter", ("quarter", "half", "full"))
+    vehicle = vfile if vfile is not None else veh.text("type", "quarter", BUILTIN_VEHICLES)
     holder = []
     _deep(veh, "file" if vfile is not None else "type", vehicle, lambda v: holder.append(_vehicle_type(v)))
     vtype = holder[0]

@@ -289,23 +289,37 @@ _BUILTIN_SOURCE = ("body mass, inertias and geometry: " + CHRONO_GENERIC_CHASSIS
                    "mass (62 kg), tire stiffness (252 kN/m) and MS-rubber device of Wang et al. (2021), Sec. 3.2 and 4.1")
 
 
+def spencer_damper() -> MRDamperDevice:
+    """Spencer et al.'s (1997) MR damper over its command range (0-2.25 V), beside the coil spring that gives
+    the paper's corner its static stiffness (:data:`~msrubber.vehicle.device.MR_DAMPER_PARALLEL_STIFFNESS`)."""
+    params, command_max = get_damper_parameter_set("spencer1997")
+    return MRDamperDevice(params, command_max)
+
+
 def builtin_vehicle(name: str) -> VehicleModel:
     """``quarter`` (the paper's), ``half`` or ``full`` (Project Chrono's generic chassis with the paper's
-    corners at each wheel)."""
+    corners at each wheel); with ``-mr`` (``quarter-mr``, ...), the same car with Spencer et al.'s (1997) MR
+    damper (:func:`spencer_damper`) at every corner in place of the MS-rubber device."""
     ch = CHRONO_GENERIC_CHASSIS
-    if name == "quarter":
-        return quarter_vehicle()
-    if name == "half":
+    base, mr = (name[:-3], True) if isinstance(name, str) and name.endswith("-mr") else (name, False)
+    dev = spencer_damper() if mr else None
+    note = "; Spencer et al. (1997)'s MR damper at every corner" if mr else ""
+    axle = {"device": dev} if mr else None
+    if base == "quarter":
+        return quarter_vehicle(device=dev, source=(WANG2021_QUARTER_CAR.source + note) if mr else "")
+    if base == "half":
         # the half car carries half the body (one side) and half the pitch inertia
         return half_vehicle(ch["mass"] / 2, ch["pitch_inertia"] / 2, ch["front_distance"], ch["rear_distance"],
-                            source=_BUILTIN_SOURCE + "; one side of the car (half the mass and pitch inertia)")
-    if name == "full":
+                            front=axle, rear=axle,
+                            source=_BUILTIN_SOURCE + "; one side of the car (half the mass and pitch inertia)" + note)
+    if base == "full":
         return full_vehicle(ch["mass"], ch["pitch_inertia"], ch["roll_inertia"], ch["front_distance"],
-                            ch["rear_distance"], ch["track"], ch["track"], source=_BUILTIN_SOURCE)
-    raise ParameterError(f"unknown vehicle {name!r}; choose quarter, half, full or a vehicle file (JSON)")
+                            ch["rear_distance"], ch["track"], ch["track"], front_left=axle, front_right=axle,
+                            rear_left=axle, rear_right=axle, source=_BUILTIN_SOURCE + note)
+    raise ParameterError(f"unknown vehicle {name!r}; choose {', '.join(BUILTIN_VEHICLES)} or a vehicle file (JSON)")
 
 
-BUILTIN_VEHICLES = ("quarter", "half", "full")
+BUILTIN_VEHICLES = ("quarter", "half", "full", "quarter-mr", "half-mr", "full-mr")
 
 _KEYS = {
     "quarter": ("type", "body_mass", "wheel_mass", "tire_stiffness", "device", "source", "name"),
