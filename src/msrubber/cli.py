@@ -722,6 +722,16 @@ def _track_options(f):
     return f
 
 
+def _ms_rubber_device(device_file, why: str):
+    """The MS-rubber device of ``--device FILE`` (or the paper's for None); an MR damper is refused (``why``)."""
+    from .vehicle.model import load_device
+
+    device = load_device(device_file)
+    if device.type_name != "ms-rubber":
+        raise click.BadParameter(f"{device_file!r} is an {device.type_name} device; {why}", param_hint="--device")
+    return device
+
+
 def _vehicle_gain(gain, seed, model):
     """The hinf/active gain of a vehicle: the published K at every corner, two numbers for every corner, a
     centralised design for the vehicle plant, or a decentralised one (each device on its own corner's tire
@@ -1303,7 +1313,7 @@ def fit_records_cmd(files, out, model, units, device_file, layers, stacks, layer
                                "--layer-area, not both")
     device = None
     if device_file is not None:
-        device = load_device(device_file)
+        device = _ms_rubber_device(device_file, "fit-records converts records with an MS-rubber device's geometry")
     elif any(g is not None for g in geometry):
         if any(g is None for g in geometry):
             raise click.UsageError("a geometry needs all of --layers, --stacks, --layer-thickness, --layer-area")
@@ -1370,10 +1380,10 @@ def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, device_file,
     from pathlib import Path
 
     from .export.c_library import compile_library, find_c_compiler, write_c_library
-    from .vehicle.model import load_device
 
     material = _load_params(params, "maxwell")
-    device = load_device(device_file)
+    device = _ms_rubber_device(device_file, "export c writes the MS-rubber device (the MR damper's C code is not "
+                                            "written yet)")
     opts = _inverse_options(b_lower, b_upper, tol, n_grid)
     if not no_compile and find_c_compiler() is None:
         raise click.UsageError("no C compiler found (set CC, or install gcc); give --no-compile to write the "

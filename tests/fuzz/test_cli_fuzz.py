@@ -386,7 +386,9 @@ def test_fuzz_reproduce_refuses_before_work(bad, more):
 VEHICLE_BASE = {"type": "full", "body_mass": 1500.0, "pitch_inertia": 2400.0, "roll_inertia": 600.0,
                 "front_distance": 1.1, "rear_distance": 1.5, "front_track": 1.55, "rear_track": 1.55,
                 "front_left": {"wheel_mass": 40.0, "device": {"layers": 10, "layer_area": 0.015}},
-                "rear_right": {"tire_stiffness": 2.0e5}, "source": "fuzz"}
+                "rear_right": {"tire_stiffness": 2.0e5},
+                "rear_left": {"device": {"type": "mr-damper", "parameters": "spencer1997", "command_max": 2.0}},
+                "source": "fuzz"}
 VEHICLE_OPTS = (("--tracks", st.sampled_from(["identical", "independent", "correlated", "diagonal"])),
                 ("--seat", numbers(["0.5,0.3", "0,0", "-0.4,0.2", "11,0", "1", "1,2,3"])))
 
@@ -396,7 +398,8 @@ VEHICLE_OPTS = (("--tracks", st.sampled_from(["identical", "independent", "corre
                     ("--gain", st.sampled_from(["paper", "1,2", "1,2,3", "nan,1"])),
                     ("--speed-kmh", numbers(["60", "0", "1e300"])), ("--right-road", st.sampled_from(["road.csv", "missing.csv"])),
                     ("--out", OUTS)),
-       vehicle=st.sampled_from(["half", "full", "car.json", "car.json", "car.json", "missing.json", "bus", "quarter"]),
+       vehicle=st.sampled_from(["half", "full", "car.json", "car.json", "car.json", "missing.json", "bus", "quarter",
+                                "half-mr"]),
        road=st.sampled_from(["bump", "random", "road.csv"]), car=json_text(VEHICLE_BASE),
        road_file=csv_bytes(["time_s", "elevation_m"]), flags=st.lists(st.sampled_from(["--json"]), max_size=1))
 def test_fuzz_simulate_vehicle(opts, vehicle, road, car, road_file, flags):

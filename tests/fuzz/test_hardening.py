@@ -402,6 +402,15 @@ def test_physically_meaningless_values(tmp_path):
     ({"device": {"layer_area": 1e3}}, "device.layer_area = 1000 m^2 is above the limit of 10 m^2"),
     ({"device": {"damping": 1e12}}, "device.damping = 1e+12 N s/m is above the limit"),
     ({"device": {"parallel_stiffness": -1.0}}, "device.parallel_stiffness = -1 N/m is below the limit"),
+    ({"device": {"type": "mr-damper", "parameters": "spencer1997", "command_max": True}},
+     "device command_max = True must be a finite number > 0"),
+    ({"device": {"type": "mr-damper", "parameters": "spencer1997", "max_substep": 1.0}},
+     "device max_substep = 1.0 s must be at most 0.1 s"),
+    ({"device": {"type": "mr-damper", "parameters": "spencer1997", "parallel_stiffness": 1e30}},
+     "device.parallel_stiffness = 1e+30 N/m is above the limit"),
+    ({"device": {"type": "mr-damper", "parameters": "missing.json", "command_max": 1.0}}, "missing.json"),
+    ({"device": {"type": "mr-damper", "parameters": {"alpha_a": 1.0}, "command_max": 1.0}},
+     "missing Bouc-Wen parameter key(s)"),
 ])
 def test_vehicle_file_values_that_mean_nothing(tmp_path, change, needle):
     """A JSON boolean, string or null is not a number, and vehicle and device values have physical limits

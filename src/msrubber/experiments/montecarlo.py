@@ -185,7 +185,8 @@ class MonteCarloConfig:
             from ..exceptions import ParameterError
 
             data = read_json(self.vehicle, "vehicle file", ParameterError)
-            object.__setattr__(self, "vehicle", inline_device_files(data, Path(self.vehicle).parent))
+            data = inline_device_files(data, Path(self.vehicle).parent, str(self.vehicle))
+            object.__setattr__(self, "vehicle", data)
         model = load_vehicle(self.vehicle)
         if (int(self.layers), float(self.parallel_stiffness)) != (10, 2100.0):
             raise InputError("layers and parallel_stiffness set the paper's quarter-car device; a vehicle's "

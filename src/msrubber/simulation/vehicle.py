@@ -319,7 +319,9 @@ class VehicleResult:
             cols[f"road_m_{name}"] = self.road_m[:, i]
             cols[f"suspension_deflection_m_{name}"] = self.suspension_deflection(i)
             cols[f"tire_deflection_m_{name}"] = self.tire_deflection(i)
-            cols[f"field_T_{name}"] = self.field_T[:, i]
+            dev = self.model.devices[i]  # an MR damper's command is a current or a voltage
+            unit = "T" if dev.kind is DeviceKind.MS_RUBBER else dev.command_unit
+            cols[f"{'field' if unit == 'T' else 'command'}_{unit}_{name}"] = self.field_T[:, i]
             cols[f"device_force_N_{name}"] = self.device_force[:, i]
             cols[f"desired_force_N_{name}"] = self.desired_force[:, i]
         return cols

@@ -256,7 +256,8 @@ def _vehicle_spec(study: Study):
         return study.vehicle
     from ..exceptions import ParameterError
 
-    return inline_device_files(read_json(study.vehicle, "vehicle file", ParameterError), Path(study.vehicle).parent)
+    return inline_device_files(read_json(study.vehicle, "vehicle file", ParameterError),
+                               Path(study.vehicle).parent, str(study.vehicle))
 
 
 def _hinf_stage(study: Study, vehicle, cache: _Cache, say) -> tuple[dict | None, StageRecord]:

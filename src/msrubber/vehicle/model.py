@@ -192,7 +192,7 @@ def load_device(spec):
     data = read_json(spec, "device file", ParameterError)
     if isinstance(data, Mapping) and "device" in data:
         data = data["device"]
-    return _device(inline_device_files({"device": data}, Path(spec).parent)["device"], str(spec))
+    return _device(inline_device_files({"device": data}, Path(spec).parent, str(spec))["device"], str(spec))
 
 
 def _assemble(type_, dof_names, masses, body_dofs, corners, source):
@@ -372,25 +372,29 @@ def load_vehicle(spec) -> VehicleModel:
     if spec in BUILTIN_VEHICLES:
         return builtin_vehicle(spec)
     data = read_json(spec, "vehicle file", ParameterError)
-    return vehicle_from_dict(inline_device_files(data, Path(spec).parent), origin=str(spec))
+    return vehicle_from_dict(inline_device_files(data, Path(spec).parent, str(spec)), origin=str(spec))
 
 
-def inline_device_files(data, base) -> object:
+def inline_device_files(data, base, origin: str = "vehicle", _where: str = "") -> object:
     """``data`` (a vehicle file's mapping) with each MR damper's parameter file (``device.parameters``, a
     path that is not a built-in set's name; a relative one is taken from ``base``, the folder of the file
     that names it) replaced by its content, so that the mapping stands alone (a Monte Carlo job's hash
-    covers the damper)."""
+    covers the damper). An unreadable file is a :class:`ParameterError` naming ``origin`` and the key."""
     if not isinstance(data, Mapping):
         return data
     out = dict(data)
     for key, value in data.items():
+        where = f"{_where}{key}"
         if key == "device" and isinstance(value, Mapping) and isinstance(value.get("parameters"), str):
             name = value["parameters"]
             if name not in available_damper_parameter_sets():
                 path = Path(name) if Path(name).is_absolute() else Path(base) / name
-                out[key] = {**value, "parameters": load_bouc_wen(path).to_dict()}
+                try:
+                    out[key] = {**value, "parameters": load_bouc_wen(path).to_dict()}
+                except ParameterError as exc:
+                    raise ParameterError(f"{origin}: {where}.parameters: {exc}") from None
         elif isinstance(value, Mapping):
-            out[key] = inline_device_files(value, base)
+            out[key] = inline_device_files(value, base, origin, f"{where}.")
     return out
 
 
