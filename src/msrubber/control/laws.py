@@ -21,7 +21,7 @@ import numpy as np
 
 from ..exceptions import ParameterError
 
-__all__ = ["Law", "LawSpec", "LawConstants", "LAWS", "register_law", "unregister_law", "law", "law_names",
+__all__ = ["Law", "LawSpec", "LawConstants", "LAWS", "register_law", "unregister_law", "law", "law_names", "corner_law",
            "paper_law_names", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
 
 #: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
@@ -185,6 +185,23 @@ class LawNames(Sequence):
 
     def __repr__(self) -> str:
         return repr(tuple(self._names()))
+
+
+def corner_law(name: str, constants: LawConstants) -> tuple:
+    """One corner's law as arrays: ``(code, field [T], gain)``, the gain over all of :data:`SENSORS` (0 for
+    the outputs that the law does not measure; what the exported mount reads). ``field`` is the constant or
+    on field (0 for a desired-force law). The ideal actuator and the full-state laws act on a whole car
+    and have no corner form."""
+    spec = law(name)
+    if spec.whole_vehicle or spec.full_state:
+        raise ParameterError(f"the {name} strategy acts on the whole vehicle; a single device cannot run it")
+    gain = np.zeros(len(SENSORS))
+    if spec.code in (Law.CONSTANT_FIELD, Law.SKYHOOK_ON_OFF):
+        return spec.code, spec.field_of(constants), gain
+    g = spec.corner_gain(constants)
+    for s, v in zip(spec.measure, g):
+        gain[SENSORS.index(s)] = v
+    return spec.code, 0.0, gain
 
 
 def law_names() -> tuple:
