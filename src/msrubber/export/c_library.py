@@ -35,15 +35,20 @@ from pathlib import Path
 from .. import __version__
 from .._io import atomic_write_text, ensure_dir
 from ..exceptions import InputError, OutputError
+from ..control.laws import SENSORS, Law, LawConstants, corner_law
 from ..inverse import kernels as ik
 from ..inverse.solver import InverseOptions
 from ..materials.parameters import MSRubberParameters
-from ..vehicle.device import WANG2021_DEVICE, MSRubberDevice
+from ..simulation.mount import PREDICTORS
+from ..vehicle.device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 
-__all__ = ["CLibrary", "write_c_library", "compile_library", "find_c_compiler", "C_FLAGS", "LIBRARY_FILES"]
+__all__ = ["CLibrary", "write_c_library", "compile_library", "find_c_compiler", "C_FLAGS", "LIBRARY_FILES",
+           "C_SOURCES", "MountLaw", "exportable_laws"]
 
 #: the library's own sources (package data)
-LIBRARY_FILES = ("msrubber_material.h", "msrubber_material.c")
+LIBRARY_FILES = ("msrubber_material.h", "msrubber_material.c", "msrubber_mount.h", "msrubber_mount.c")
+#: the sources that compile into objects
+C_SOURCES = ("msrubber_material.c", "msrubber_mount.c")
 #: the flags of every compilation (the issue's warnings as errors, and no contraction into FMA)
 C_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off")
 #: the friction and field law of one material evaluation, in floating-point operations (counted in
@@ -108,8 +113,65 @@ def _worst_evaluations(method: str, n_grid: int, B_lo: float, B_hi: float, tol: 
     return 2 + max(n_grid, 2) + golden + ik.BRENT_ITER
 
 
+@dataclass(frozen=True)
+class MountLaw:
+    """The law of the exported mount: a strategy of the law table by name and the numbers it reads."""
+
+    strategy: str = "passive-off"
+    constants: LawConstants | None = None  #: default: the field range of the export and the published K
+    force_mode: str = "linear+u"
+    predictor: str = "newmark"  #: :data:`msrubber.simulation.mount.PREDICTORS`
+
+    def arrays(self, opts: InverseOptions) -> tuple:
+        """``(code, field [T], gain over SENSORS)`` (:func:`msrubber.control.laws.corner_law`)."""
+        from ..parameter_sets import wang2021
+
+        c = self.constants or LawConstants(float(opts.B_lower), float(opts.B_upper), wang2021.HINF_K)
+        if c.gain is None:
+            c = LawConstants(c.B_lower, c.B_upper, wang2021.HINF_K, c.c_sky, c.c_ground, c.hybrid_alpha,
+                             c.passive_field, c.skyhook_field, c.lqr_gain)
+        if self.force_mode not in ("linear+u", "u"):
+            raise InputError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+        if self.predictor not in PREDICTORS:
+            raise InputError(f"predictor = {self.predictor!r}; choose {' or '.join(PREDICTORS)}")
+        try:
+            return corner_law(self.strategy, c)
+        except Exception as exc:  # noqa: BLE001 - the law table's own errors, named for the export
+            raise InputError(f"strategy {self.strategy!r}: {exc}") from None
+
+
+def exportable_laws() -> tuple:
+    """The strategies that one device can run by itself (every law of the table but the whole-vehicle ones)."""
+    from ..control.laws import LAWS
+
+    return tuple(k for k, v in LAWS.items() if not (v.whole_vehicle or v.full_state))
+
+
+
+def _law_block(law: MountLaw, opts: InverseOptions, device: MSRubberDevice) -> str:
+    code, field, gain = law.arrays(opts)
+    sensors = "\n".join(f"#define MSR_SENSOR_{n.upper().replace('-', '_')} {i}" for i, n in enumerate(SENSORS))
+    codes = "\n".join(f"#define MSR_LAW_{c.name} {int(c)}" for c in Law)
+    return f"""/* the measured outputs of a corner (msrubber.control.laws.SENSORS) */
+#define MSR_N_SENSORS {len(SENSORS)}
+{sensors}
+
+/* the law codes (msrubber.control.laws.Law) */
+{codes}
+
+/* the law: msr_law law = MSR_LAW_INIT; the strategy {law.strategy!r} (code, constant or on field [T], gain on
+ * the measured outputs [N per unit], the rubber's Eq. (30) stiffness [N/m], 1 for the force law linear+u),
+ * and the inverse model's deflection predictor (0 Newmark's, 1 without the acceleration) */
+#define MSR_STRATEGY "{law.strategy}"
+#define MSR_LAW_INIT {{ {int(code)}, {_c(field)}, {{ {", ".join(_c(g) for g in gain)} }}, \
+    {_c(device.linear_stiffness(EQ30_MODULUS))}, {1 if law.force_mode == "linear+u" else 0} }}
+#define MSR_PREDICTOR {PREDICTORS.index(law.predictor)}
+"""
+
+
 def _params_header(params: MSRubberParameters, origin: str, *, dt: float, exact: bool, method: str,
-                   opts: InverseOptions, tau_b: float, slew: float, device: MSRubberDevice) -> str:
+                   opts: InverseOptions, tau_b: float, slew: float, device: MSRubberDevice,
+                   law: MountLaw | None = None) -> str:
     n = len(params.G)
     values = params.to_dict()
     values.pop("calibration", None)
@@ -164,6 +226,7 @@ def _params_header(params: MSRubberParameters, origin: str, *, dt: float, exact:
 #define MSR_TAU_B {_c(tau_b)}
 #define MSR_SLEW {_c(slew)}
 
+{_law_block(law or MountLaw(), opts, device)}
 #endif
 """
 
@@ -209,9 +272,41 @@ int main(int argc, char **argv)
 """
 
 
+_MOUNT_EXAMPLE = """/* Steps the mount and its controller along a deflection file: one line per sample, "deflection rate
+ * suspension_deflection tire_deflection body_velocity wheel_velocity" (m, m/s), the first line the start
+ * at rest. Prints "force rubber_force field desired_force saturated" per step (N, N, T, N).
+ * Build: cc -std=c99 -O2 -ffp-contract=off mount_main.c msrubber_mount.c msrubber_material.c -lm */
+#include <stdio.h>
+
+#include "msrubber_mount.h"
+
+int main(int argc, char **argv)
+{
+    msr_material m = MSR_MATERIAL_INIT;
+    msr_device d = MSR_DEVICE_INIT;
+    msr_law law = MSR_LAW_INIT;
+    msr_mount mount, next;
+    double x, v, y[MSR_N_SENSORS];
+    FILE *f = argc > 1 ? fopen(argv[1], "r") : stdin;
+    if (f == NULL || fscanf(f, "%lf %lf %lf %lf %lf %lf", &x, &v, &y[0], &y[1], &y[2], &y[3]) != 6) {
+        fprintf(stderr, "cannot read the first sample of %s\\n", argc > 1 ? argv[1] : "stdin");
+        return 2;
+    }
+    msr_mount_init(&mount, &m, &d, &law, MSR_DT, MSR_EXACT, MSR_METHOD, MSR_B_LOWER, MSR_B_UPPER, MSR_TOL,
+                   MSR_TAU_B, MSR_SLEW, MSR_PREDICTOR, x, v, y);
+    while (fscanf(f, "%lf %lf %lf %lf %lf %lf", &x, &v, &y[0], &y[1], &y[2], &y[3]) == 6) {
+        msr_mount_output o = msr_mount_step(&mount, MSR_DT, x, v, y, &next);
+        printf("%.17g %.17g %.17g %.17g %d\\n", o.force, o.rubber_force, o.field, o.desired_force, o.saturated);
+        mount = next;
+    }
+    return 0;
+}
+"""
+
+
 def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt: float = 1e-3, exact: bool = True,
                     method: str = "robust", inverse: InverseOptions | None = None, tau_b: float = 0.0,
-                    slew: float = 0.0, device: MSRubberDevice | None = None) -> CLibrary:
+                    slew: float = 0.0, device: MSRubberDevice | None = None, law: MountLaw | None = None) -> CLibrary:
     """Write the C library for ``params`` into ``folder`` (see the module docstring).
 
     Parameters
@@ -232,6 +327,8 @@ def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt:
         The actuator's lag [s] and slew limit [T/s] (0: none).
     device : MSRubberDevice
         The device of ``MSR_DEVICE_INIT`` (default: the paper's, Sec. 4.1).
+    law : MountLaw
+        The controller of ``MSR_LAW_INIT`` (default: passive-off), generated from the law table.
     """
     if not isinstance(params, MSRubberParameters):
         raise InputError(f"params must be MSRubberParameters, got {type(params).__name__}")
@@ -247,8 +344,10 @@ def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt:
     src = resources.files("msrubber").joinpath("data/c")
     sources = {name: src.joinpath(name).read_text(encoding="utf-8") for name in LIBRARY_FILES}
     sources["msrubber_params.h"] = _params_header(params, origin or params.source, dt=dt, exact=exact, method=method,
-                                                  opts=opts, tau_b=tau_b, slew=slew, device=device or WANG2021_DEVICE)
+                                                  opts=opts, tau_b=tau_b, slew=slew, device=device or WANG2021_DEVICE,
+                                                  law=law)
     sources["example_main.c"] = _EXAMPLE
+    sources["mount_main.c"] = _MOUNT_EXAMPLE
     for name, text in sources.items():
         atomic_write_text(out / name, text)
     files = [out / name for name in sources]
@@ -298,12 +397,14 @@ def compile_library(lib: CLibrary, compiler: str | None = None, extra_flags: tup
     with tempfile.TemporaryDirectory() as d:
         for name, text in lib.sources.items():
             (Path(d) / name).write_text(text, encoding="utf-8")
-        obj = Path(d) / "msrubber_material.o"
-        r = subprocess.run([cc, *C_FLAGS, *extra_flags, "-c", str(Path(d) / "msrubber_material.c"), "-o", str(obj)],
-                           capture_output=True, text=True)
-        if r.returncode != 0:
-            first = (r.stderr or r.stdout).strip().splitlines()
-            raise OutputError(f"{cc} failed to compile the library: {first[0] if first else 'no message'}")
-        size = _text_bytes(obj)
+        size = 0
+        for name in C_SOURCES:
+            obj = Path(d) / name.replace(".c", ".o")
+            r = subprocess.run([cc, *C_FLAGS, *extra_flags, "-c", str(Path(d) / name), "-o", str(obj)],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                first = (r.stderr or r.stdout).strip().splitlines()
+                raise OutputError(f"{cc} failed to compile {name}: {first[0] if first else 'no message'}")
+            size += _text_bytes(obj)
     return CLibrary(lib.folder, lib.files, lib.sources, lib.n_maxwell, lib.n_grid, lib.method, lib.state_bytes,
                     lib.worst_evaluations, lib.worst_operations, code_bytes=size, compiler=cc)
