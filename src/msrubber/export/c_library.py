@@ -86,10 +86,12 @@ class CLibrary:
     worst_operations: int
     code_bytes: int | None = None
     compiler: str | None = None
+    mount_state_bytes: int | None = None  #: ``sizeof(msr_mount)``, the mount with its controller (compiled)
 
     def to_dict(self) -> dict:
         return {"folder": str(self.folder), "files": [str(f) for f in self.files], "n_maxwell": self.n_maxwell,
                 "n_grid": self.n_grid, "method": self.method, "state_bytes": self.state_bytes,
+                "mount_state_bytes": self.mount_state_bytes,
                 "code_bytes": self.code_bytes, "worst_case_evaluations_per_step": self.worst_evaluations,
                 "worst_case_operations_per_step": self.worst_operations, "compiler": self.compiler}
 
@@ -307,7 +309,8 @@ int main(int argc, char **argv)
 def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt: float = 1e-3, exact: bool = True,
                     method: str = "robust", inverse: InverseOptions | None = None, tau_b: float = 0.0,
                     slew: float = 0.0, device: MSRubberDevice | None = None, law: MountLaw | None = None) -> CLibrary:
-    """Write the C library for ``params`` into ``folder`` (see the module docstring).
+    """Write the C library for ``params`` into ``folder`` (see the module docstring; None: the sources in
+    memory only, :attr:`CLibrary.sources`).
 
     Parameters
     ----------
@@ -340,7 +343,10 @@ def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt:
         if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 if low is not None else v >= 0)):
             raise InputError(f"{name} = {v!r} must be a finite number {'> 0' if low is not None else '>= 0'}")
     opts = inverse or InverseOptions()
-    out = ensure_dir(folder)
+    if folder is None:  # the sources only (msrubber.export.fmu puts them into the FMU)
+        out = None
+    else:
+        out = ensure_dir(folder)
     src = resources.files("msrubber").joinpath("data/c")
     sources = {name: src.joinpath(name).read_text(encoding="utf-8") for name in LIBRARY_FILES}
     sources["msrubber_params.h"] = _params_header(params, origin or params.source, dt=dt, exact=exact, method=method,
@@ -348,9 +354,10 @@ def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt:
                                                   law=law)
     sources["example_main.c"] = _EXAMPLE
     sources["mount_main.c"] = _MOUNT_EXAMPLE
-    for name, text in sources.items():
-        atomic_write_text(out / name, text)
-    files = [out / name for name in sources]
+    if out is not None:
+        for name, text in sources.items():
+            atomic_write_text(out / name, text)
+    files = [out / name for name in sources] if out is not None else list(sources)
     worst = _worst_evaluations(method, opts.n_grid, opts.B_lower, opts.B_upper, opts.tol)
     n = len(params.G)
     return CLibrary(out, tuple(files), sources, n, max(opts.n_grid, 2), method, state_bytes=8 * (5 + n),
@@ -406,5 +413,15 @@ def compile_library(lib: CLibrary, compiler: str | None = None, extra_flags: tup
                 first = (r.stderr or r.stdout).strip().splitlines()
                 raise OutputError(f"{cc} failed to compile {name}: {first[0] if first else 'no message'}")
             size += _text_bytes(obj)
+        # the mount's state: the size of its struct, by the compiler itself
+        (Path(d) / "sizes.c").write_text('#include <stdio.h>\n#include "msrubber_mount.h"\nint main(void)\n{\n'
+                                         '    printf("%lu\\n", (unsigned long)sizeof(msr_mount));\n    return 0;\n}\n')
+        exe = Path(d) / "sizes"
+        r = subprocess.run([cc, *C_FLAGS, str(Path(d) / "sizes.c"), "-o", str(exe)], capture_output=True, text=True)
+        mount_bytes = None
+        if r.returncode == 0:
+            run = subprocess.run([str(exe)], capture_output=True, text=True)
+            mount_bytes = int(run.stdout.strip()) if run.returncode == 0 and run.stdout.strip().isdigit() else None
     return CLibrary(lib.folder, lib.files, lib.sources, lib.n_maxwell, lib.n_grid, lib.method, lib.state_bytes,
-                    lib.worst_evaluations, lib.worst_operations, code_bytes=size, compiler=cc)
+                    lib.worst_evaluations, lib.worst_operations, code_bytes=size, compiler=cc,
+                    mount_state_bytes=mount_bytes)

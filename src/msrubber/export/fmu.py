@@ -239,7 +239,7 @@ def write_fmu(params: MSRubberParameters, path, *, origin: str = "", dt: float =
     if compile and cc is None:
         raise OutputError("no C compiler found (set CC, or install gcc); export a source FMU with --no-compile")
     with tempfile.TemporaryDirectory() as d:
-        lib = write_c_library(params, Path(d) / "lib", origin=origin, dt=dt, exact=exact, method=method,
+        lib = write_c_library(params, None, origin=origin, dt=dt, exact=exact, method=method,
                               inverse=opts, tau_b=tau_b, slew=slew, device=device, law=law)
         starts = _starts(device, law, opts, tau_b, slew, method)
         src = resources.files("msrubber").joinpath("data/c")
