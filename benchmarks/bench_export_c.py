@@ -1,5 +1,6 @@
 """The exported C library's step (inverse model + actuator + material step) against the numba kernels'
-closed-loop path, in one run; the median over repeated runs of 10^6 steps.
+closed-loop path, and the mount with its controller (the FMU's step: law, inverse, actuator, device) against
+:func:`msrubber.simulation.mount.mount_history`, in one run; the median over repeated runs of 10^6 steps.
 
 Run: ``python benchmarks/bench_export_c.py [--steps N]``. Goal (issue #29): at most 1 microsecond per step with
 the robust inverse on this machine. The C timing loop is compiled with the library's own flags
@@ -57,6 +58,85 @@ int main(int argc, char **argv)
 """
 
 
+_MOUNT_MAIN = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "msrubber_mount.h"
+
+int main(int argc, char **argv)
+{
+    long n = argc > 1 ? atol(argv[1]) : 1000000, k;
+    msr_material m = MSR_MATERIAL_INIT;
+    msr_device d = MSR_DEVICE_INIT;
+    msr_law law = MSR_LAW_INIT;
+    msr_mount a, b;
+    double y[MSR_N_SENSORS] = {0.0, 0.0, 0.0, 0.0}, acc = 0.0, w = 2.0 * 3.141592653589793 * 3.0;
+    struct timespec t0, t1;
+    msr_mount_init(&a, &m, &d, &law, MSR_DT, MSR_EXACT, MSR_METHOD, MSR_B_LOWER, MSR_B_UPPER, MSR_TOL, MSR_TAU_B,
+                   MSR_SLEW, MSR_PREDICTOR, 0.0, 0.0, y);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (k = 1; k <= n; k++) {
+        double t = k * MSR_DT, x = 0.006 * sin(w * t), v = 0.006 * w * cos(w * t);
+        msr_mount_output o;
+        y[0] = x;
+        y[1] = 0.002 * sin(w * t + 0.7);
+        y[2] = 0.05 * cos(w * t + 0.3);
+        y[3] = 0.08 * cos(w * t + 1.1);
+        o = msr_mount_step(&a, MSR_DT, x, v, y, &b);
+        acc += o.force;
+        a = b;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    printf("%.9f %.17g\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec), acc);
+    return 0;
+}
+"""
+
+
+def _mount_history(n: int):
+    k = np.arange(n + 1)
+    t = k * 1e-3
+    w = 2 * np.pi * 3.0
+    x, v = 0.006 * np.sin(w * t), 0.006 * w * np.cos(w * t)
+    y = np.column_stack([x, 0.002 * np.sin(w * t + 0.7), 0.05 * np.cos(w * t + 0.3), 0.08 * np.cos(w * t + 1.1)])
+    y[0] = 0.0
+    return x, v, y
+
+
+def c_mount_seconds_per_step(n: int, strategy: str, repeat: int) -> float:
+    """The mount with its controller (law, inverse model, actuator, device: the FMU's step) in C."""
+    from msrubber import get_parameter_set
+    from msrubber.export.c_library import C_FLAGS, MountLaw, find_c_compiler, write_c_library
+
+    with tempfile.TemporaryDirectory() as d:
+        write_c_library(get_parameter_set("wang2021-round3"), d, law=MountLaw(strategy))
+        (Path(d) / "bench_mount.c").write_text(_MOUNT_MAIN)
+        exe = Path(d) / "bench_mount"
+        subprocess.run([find_c_compiler(), *C_FLAGS, str(Path(d) / "bench_mount.c"), str(Path(d) / "msrubber_mount.c"),
+                        str(Path(d) / "msrubber_material.c"), "-o", str(exe), "-lm"], check=True)
+        ts = [float(subprocess.run([str(exe), str(n)], capture_output=True, text=True, check=True).stdout.split()[0])
+              for _ in range(repeat)]
+    return statistics.median(ts) / n
+
+
+def numba_mount_seconds_per_step(n: int, strategy: str, repeat: int) -> float:
+    """The same history through :func:`msrubber.simulation.mount.mount_history` (the engine's pieces)."""
+    from msrubber import MSRubber, get_parameter_set
+    from msrubber.control.laws import LawConstants
+    from msrubber.parameter_sets import wang2021
+    from msrubber.simulation.mount import mount_history
+    from msrubber.vehicle.device import WANG2021_DEVICE
+
+    model = MSRubber(get_parameter_set("wang2021-round3"))
+    x, v, y = _mount_history(n)
+    c = LawConstants(0.0, 0.83, wang2021.HINF_K)
+    mount_history(model, WANG2021_DEVICE, strategy, c, x[:10], v[:10], y[:10], 1e-3)  # compile
+    return median_time(lambda: mount_history(model, WANG2021_DEVICE, strategy, c, x, v, y, 1e-3), repeat=repeat) / n
+
+
 def c_seconds_per_step(n: int, method: int, repeat: int) -> float:
     from msrubber import get_parameter_set
     from msrubber.export.c_library import C_FLAGS, find_c_compiler, write_c_library
@@ -97,3 +177,9 @@ if __name__ == "__main__":
         nb = numba_seconds_per_step(a.steps, method, a.repeat)
         print(f"{name:9s}: C {1e9 * c:7.1f} ns/step, numba {1e9 * nb:7.1f} ns/step (C/numba {c / nb:.2f}); "
               f"goal <= 1000 ns with the robust inverse: {'met' if c <= 1e-6 else 'NOT met'}")
+    # the mount with its controller (the FMU's step): the law, the robust inverse, the actuator and the device
+    for strategy in ("hinf", "skyhook", "passive-off"):
+        c = c_mount_seconds_per_step(a.steps, strategy, a.repeat)
+        nb = numba_mount_seconds_per_step(a.steps, strategy, a.repeat)
+        print(f"mount {strategy:11s}: C {1e9 * c:7.1f} ns/step, numba {1e9 * nb:7.1f} ns/step (C/numba {c / nb:.2f})"
+              + (f"; goal <= 1000 ns: {'met' if c <= 1e-6 else 'NOT met'}" if strategy == "hinf" else ""))

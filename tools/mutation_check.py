@@ -48,6 +48,7 @@ F = "tests/fuzz/"
 VB = "tests/unit/test_vehicle_behaviour.py"
 CL = "data/c/msrubber_material.c"
 CT = U + "test_export_c.py"
+FM = U + "test_export_fmu.py::test_the_fmus_force_is_the_engines_device_force_for_every_strategy"
 
 MUTATIONS = [
     # --- material model: field law, friction, Maxwell, Grünwald-Letnikov
@@ -463,6 +464,22 @@ MUTATIONS = [
     Mutation("import-cycle", "experiments/tuning.py", "from .statistics import mean_std_ci95\n",
              "from .statistics import mean_std_ci95\nfrom .montecarlo import summarize as _summarize  # noqa: F401\n",
              (U + "test_architecture.py",)),
+    # --- #29: the mount with its controller in C, the FMU, and the package's mount path
+    Mutation("c-mount-skyhook-switch", "data/c/msrubber_mount.c",
+             "y[MSR_SENSOR_BODY_VELOCITY] * deflection_prev > 0.0 ? law->field : B_lo",
+             "y[MSR_SENSOR_BODY_VELOCITY] * deflection_prev < 0.0 ? law->field : B_lo", (FM,)),
+    Mutation("c-mount-predictor-without-acceleration", "data/c/msrubber_mount.c",
+             "predicted += 0.5 * dt * dt * mt->acceleration_prev;", "predicted += 0.0 * mt->acceleration_prev;",
+             (FM,)),
+    Mutation("c-mount-acceleration-recursion", "data/c/msrubber_mount.c", "                              - mt->acceleration_prev;",
+             "                              + mt->acceleration_prev;", (FM,)),
+    Mutation("fmu-device-strain", "data/c/msrubber_fmi2.c",
+             "d->strain_per_deflection = 1.0 / (per_stack * s->real[MSR_VR_LAYER_THICKNESS]);",
+             "d->strain_per_deflection = 1.0 / (s->integer[MSR_VR_LAYERS] * s->real[MSR_VR_LAYER_THICKNESS]);", (FM,)),
+    Mutation("mount-path-predictor", "simulation/mount.py", "pred += 0.5 * dt * dt * acc", "pred += dt * dt * acc",
+             (FM,)),
+    Mutation("corner-law-gain-slot", "control/laws.py", "gain[SENSORS.index(s)] = v", "gain[SENSORS.index(s) - 1] = v",
+             (FM,)),
     Mutation("numba-cache-key", "_numba.py", "            h.update(data)\n", "            pass\n",
              (F + "test_hardening.py::test_cache_key_follows_every_kernel_source",)),
 ]

@@ -1422,7 +1422,7 @@ def _mount_law(strategy, gain, constants, force_mode, predictor, opts, seed=0):
                    "a quarter-car vehicle file. Default: the paper's (Sec. 4.1).")
 @click.option("--no-compile", is_flag=True, help="Write the sources only (no compiler needed; no code size).")
 @click.option("--json", "as_json", is_flag=True,
-              help="Print {folder, files, n_maxwell, n_grid, method, state_bytes, code_bytes, "
+              help="Print {folder, files, n_maxwell, n_grid, method, state_bytes, mount_state_bytes, code_bytes, "
                    "worst_case_evaluations_per_step, worst_case_operations_per_step, compiler}.")
 @_export_law_options
 @_inverse_model_options
