@@ -1395,6 +1395,16 @@ def _export_law_options(f):
     return f
 
 
+def _export_step_options(f):
+    """The exported material's update and the field actuator (export c and export fmu)."""
+    f = click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
+                     help="Actuator slew limit [T/s] (0: none).")(f)
+    f = click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=0.0, show_default=True,
+                     help="Actuator lag [s] (0: none).")(f)
+    return click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
+                        help="exact: exact for linear strain over a step; paper: Eq. (6) as printed.")(f)
+
+
 def _mount_law(strategy, gain, constants, force_mode, predictor, opts, seed=0):
     from .control.laws import LawConstants
     from .export.c_library import MountLaw
@@ -1411,12 +1421,7 @@ def _mount_law(strategy, gain, constants, force_mode, predictor, opts, seed=0):
               help="Folder for msrubber_material.h/.c, msrubber_mount.h/.c, the generated msrubber_params.h and the "
                    "examples example_main.c and mount_main.c.")
 @click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True, help="Time step of MSR_DT [s].")
-@click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
-              help="exact: exact for linear strain over a step; paper: Eq. (6) as printed.")
-@click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=0.0, show_default=True,
-              help="Actuator lag [s] (0: none).")
-@click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
-              help="Actuator slew limit [T/s] (0: none).")
+@_export_step_options
 @click.option("--device", "device_file", type=click.Path(dir_okay=False), default=None,
               help="The device of MSR_DEVICE_INIT: a JSON object with the device keys (a vehicle file's device), or "
                    "a quarter-car vehicle file. Default: the paper's (Sec. 4.1).")
@@ -1464,12 +1469,7 @@ def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, device_file,
               metavar="FILE.fmu", help="The FMU (an FMI 2.0 co-simulation archive; its name ends in .fmu).")
 @click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True,
               help="Default communication step [s] (any step works).")
-@click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
-              help="exact: exact for linear strain over a step; paper: Eq. (6) as printed.")
-@click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=0.0, show_default=True,
-              help="Actuator lag [s] (0: none; a tunable-at-start parameter of the FMU).")
-@click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
-              help="Actuator slew limit [T/s] (0: none).")
+@_export_step_options
 @click.option("--device", "device_file", type=click.Path(dir_okay=False), default=None,
               help="The device (its geometry becomes the FMU's parameters): a JSON object with the device keys, "
                    "or a quarter-car vehicle file. Default: the paper's (Sec. 4.1).")
