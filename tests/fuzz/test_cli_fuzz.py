@@ -494,3 +494,19 @@ def test_fuzz_tune(opts, strategy, objective, constraint, out, flags):
 def test_fuzz_explore(opts, strategies, objectives, design, out):
     run_case(["explore", "--workers", "1", "--strategies", strategies, "--objectives", objectives, "--realizations",
               "1", "--duration", "0.05", "--population", "4", "--generations", "1", *opts, *design, *out])
+
+
+# ----------------------------------------------------------------------------------- export fmu
+@settings(max_examples=25, **SETTINGS)
+@given(opts=options(("--strategy", st.sampled_from(["hinf", "skyhook", "groundhook", "active", "lqr", "nope"])),
+                    ("--gain", st.sampled_from(["paper", "1,2", "nan,1", "x"])),
+                    ("--constant", st.sampled_from(["c_sky=2000", "c_sky=nan", "hybrid_alpha=2", "speed=1", "c_sky"])),
+                    ("--force-mode", st.sampled_from(["u", "linear+u", "q"])),
+                    ("--predictor", st.sampled_from(["rate", "newmark", "x"])),
+                    ("--dt", numbers(["1e-3", "5e-4"])), ("--b-upper", numbers(["0.83", "0.5"])),
+                    ("--params", st.sampled_from(["p.json", "wang2021-round1", "wang2021-round3"]))),
+       out=st.sampled_from(["m.fmu", "sub/m.fmu", "/proc/m.fmu", "m.zip", "."]),
+       flags=st.lists(st.sampled_from(["--json", "--no-compile"]), max_size=2, unique=True),
+       params=json_text(_params_dict()))
+def test_fuzz_export_fmu(opts, out, flags, params):
+    run_case(["export", "fmu", "--out", out, *opts, *flags], {"p.json": params})
