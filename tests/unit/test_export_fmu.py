@@ -281,3 +281,138 @@ def test_export_fmu_without_a_compiler_says_so(tmp_path, monkeypatch):
     assert code == 2 and "no C compiler" in err and len(err.strip().splitlines()) == 1
     r = CliRunner().invoke(cli, ["export", "fmu", "--out", str(tmp_path / "m.fmu"), "--no-compile", "--json"])
     assert r.exit_code == 0 and json.loads(r.output)["binary"] is None
+
+
+# ------------------------------------------------------------------- the C mount against the package's mount
+_SHIM = r"""
+#include "msrubber_mount.h"
+
+int msr_test_run(const double *p, const double *G, const double *eta, const double *dev, int code, double field,
+                 const double *gain, double k_lin, int lpu, double dt, int exact, int method, double B_lo,
+                 double B_hi, double tol, double tau, double slew, int predictor, int n, const double *hist,
+                 double *out)
+{
+    msr_material m;
+    msr_device d;
+    msr_law law;
+    msr_mount a, b;
+    int i, k;
+    for (i = 0; i < 7; i++) {
+        m.p[i] = p[i];
+    }
+    for (i = 0; i < MSR_N_MAXWELL; i++) {
+        m.G[i] = G[i];
+        m.eta[i] = eta[i];
+    }
+    d.strain_per_deflection = dev[0];
+    d.force_per_stress = dev[1];
+    d.parallel_stiffness = dev[2];
+    d.damping = dev[3];
+    law.code = code;
+    law.field = field;
+    for (i = 0; i < MSR_N_SENSORS; i++) {
+        law.gain[i] = gain[i];
+    }
+    law.k_lin = k_lin;
+    law.linear_plus_u = lpu;
+    msr_mount_init(&a, &m, &d, &law, dt, exact, method, B_lo, B_hi, tol, tau, slew, predictor, hist[0], hist[1],
+                   hist + 2);
+    for (k = 1; k < n; k++) {
+        const double *h = hist + 6 * k;
+        msr_mount_output o = msr_mount_step(&a, dt, h[0], h[1], h + 2, &b);
+        out[4 * k] = o.force;
+        out[4 * k + 1] = o.rubber_force;
+        out[4 * k + 2] = o.field;
+        out[4 * k + 3] = o.desired_force;
+        a = b;
+    }
+    return 0;
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def mount_lib(tmp_path_factory):
+    import ctypes
+
+    folder = tmp_path_factory.mktemp("mountlib")
+    write_c_library(MATERIAL.parameters, folder)
+    (folder / "shim.c").write_text(_SHIM)
+    so = folder / "libmount.so"
+    subprocess.run([CC, *C_FLAGS, "-shared", "-fPIC", *(str(folder / f) for f in ("shim.c", "msrubber_mount.c",
+                                                                                   "msrubber_material.c")),
+                    "-o", str(so), "-lm"], check=True, capture_output=True)
+    return ctypes.CDLL(str(so))
+
+
+def _c_run(dll, params, dev, code, field, gain, k_lin, lpu, dt, exact, method, B_lo, B_hi, tol, tau, slew, predictor,
+           hist):
+    import ctypes
+
+    D = ctypes.POINTER(ctypes.c_double)
+
+    def arr(a):
+        a = np.ascontiguousarray(a, dtype=float)
+        return a, a.ctypes.data_as(D)
+
+    p = [params.mu_e0, params.tau_fmax0, params.gamma_half0, params.B_s, params.delta1, params.delta2, params.delta3]
+    keep = [arr(p), arr(params.G), arr(params.eta), arr(dev), arr(gain), arr(hist)]
+    out = np.full((hist.shape[0], 4), np.nan)
+    dll.msr_test_run(*(k[1] for k in keep[:4]), ctypes.c_int(code), ctypes.c_double(field), keep[4][1],
+                     ctypes.c_double(k_lin), ctypes.c_int(lpu), ctypes.c_double(dt), ctypes.c_int(exact),
+                     ctypes.c_int(method), ctypes.c_double(B_lo), ctypes.c_double(B_hi), ctypes.c_double(tol),
+                     ctypes.c_double(tau), ctypes.c_double(slew), ctypes.c_int(predictor), ctypes.c_int(hist.shape[0]),
+                     keep[5][1], out.ctypes.data_as(D))
+    return out
+
+
+def test_the_c_mount_equals_the_packages_mount_for_random_materials_histories_and_laws(mount_lib):
+    """Hypothesis: parameter sets within a factor of 3 of the identified ones (three Maxwell elements),
+    random deflection histories with reversals and held steps, random measured outputs, every law kind with
+    random fields and gains, both inverse methods, both predictors, with and without the actuator's lag and
+    slew: force, rubber force, field and desired force equal to 1e-12 relative."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from msrubber.materials.parameters import MSRubberParameters
+    from msrubber.simulation.mount import mount_path
+
+    W = get_parameter_set("wang2021-round3")
+
+    @settings(max_examples=60, deadline=None, derandomize=True, database=None)
+    @given(data=st.data())
+    def check(data):
+        f = lambda: data.draw(st.floats(1 / 3, 3))  # noqa: E731
+        params = MSRubberParameters(mu_e0=W.mu_e0 * f(), tau_fmax0=W.tau_fmax0 * f(), gamma_half0=W.gamma_half0 * f(),
+                                    B_s=W.B_s * f(), delta1=W.delta1 * data.draw(st.floats(0, 3)),
+                                    delta2=W.delta2 * data.draw(st.floats(0, 3)),
+                                    delta3=W.delta3 * data.draw(st.floats(0, 3)),
+                                    G=tuple(g * f() for g in W.G), eta=tuple(e * f() for e in W.eta))
+        model = MSRubber(params)
+        n = 40
+        dt = data.draw(st.sampled_from([5e-4, 1e-3, 2e-3]))
+        steps = data.draw(st.lists(st.sampled_from([-2e-3, -4e-4, 0.0, 3e-4, 1e-3, 2.5e-3]), min_size=n, max_size=n))
+        x = np.concatenate([[0.0], np.cumsum(steps[1:])])
+        xd = np.array(data.draw(st.lists(st.floats(-0.5, 0.5), min_size=n, max_size=n)))
+        y = np.array(data.draw(st.lists(st.lists(st.floats(-0.3, 0.3), min_size=4, max_size=4), min_size=n,
+                                        max_size=n)))
+        y[:, 0] = x
+        code = data.draw(st.sampled_from([0, 1, 2, 2]))
+        field = data.draw(st.floats(0.0, 0.83))
+        gain = np.array(data.draw(st.lists(st.sampled_from([0.0, 3000.0, -1500.0, 9000.0, 500.0]), min_size=4,
+                                           max_size=4)))
+        k_lin, lpu = data.draw(st.sampled_from([0.0, 8000.0])), data.draw(st.sampled_from([0, 1]))
+        method, predictor = data.draw(st.sampled_from([0, 1])), data.draw(st.sampled_from([0, 1]))
+        tau, slew = data.draw(st.sampled_from([0.0, 0.004])), data.draw(st.sampled_from([0.0, 20.0]))
+        B_lo, B_hi, tol = data.draw(st.sampled_from([(0.0, 0.83), (0.1, 0.6)])) + (1e-6,)
+        dev = np.array([5.0, 0.02, 2100.0, 200.0])
+        p, Gm, eta, exact = model.kernel_arguments
+        ref = mount_path(x, xd, y, dt, code, field, field, k_lin, float(lpu), gain.reshape(1, -1), p, Gm, eta, exact,
+                         np.array(model.initial_state().vector), dev[0], dev[1], dev[2], dev[3], B_lo, B_hi, method,
+                         tol, 9, tau, slew, predictor)
+        got = _c_run(mount_lib, params, dev, code, field, gain, k_lin, lpu, dt, int(exact), method, B_lo, B_hi, tol,
+                     tau, slew, predictor, np.column_stack([x, xd, y]))
+        for j, r in enumerate((ref[0], ref[1], ref[2], ref[3])):
+            np.testing.assert_allclose(got[1:, j], r[1:], rtol=1e-12, atol=1e-9 if j != 2 else 1e-15, equal_nan=True)
+
+    check()
