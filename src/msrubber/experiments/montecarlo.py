@@ -18,21 +18,24 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, ensure_dir
-from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
-from ..exceptions import InputError, LimitError
-from ..limits import (
-    MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed,
-)
+from .._io import atomic_write_text, ensure_dir, read_json
+from ..control import LTIPlant, lqr_gain
+from ..control.strategies import ALL_STATES, ALL_STRATEGIES, PAPER_STRATEGIES
+from ..exceptions import InputError, LimitError, ParameterError
+from ..limits import MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
 from ..simulation import METRICS
-from ..vehicle import MSRubberDevice
+from ..simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
+from ..study.build import ControlSetup, build_simulation, design_gain
+from ..vehicle import MSRubberDevice, hinf_plant_matrices
 from ..vehicle.actuator import FieldActuator
+from ..vehicle.model import BUILTIN_VEHICLES, VehicleModel, inline_device_files, load_vehicle
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
+from .tuning import check_constants, strategy_setup
 
 __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
            "run_sweep", "SweepResult"]
@@ -110,8 +113,6 @@ class MonteCarloConfig:
             if model is None:
                 object.__setattr__(self, "lqr_K", tuple(default_lqr_gain()))
             else:
-                from ..simulation.vehicle import vehicle_lqr_gain
-
                 object.__setattr__(self, "lqr_K", tuple(map(tuple, vehicle_lqr_gain(model))))
         if not (math.isfinite(self.tau_B) and self.tau_B >= 0):
             raise InputError(f"tau-b = {self.tau_B!r} s must be >= 0")
@@ -128,13 +129,9 @@ class MonteCarloConfig:
         object.__setattr__(self, "measure", tuple(self.measure))
         FieldActuator(tau_B=self.tau_B, slew_rate=self.slew_rate, resistance=self.resistance,
                       tesla_per_ampere=self.tesla_per_ampere)  # validates
-        from .tuning import check_constants
-
         if self.device_strategies:
             if model is None:
                 raise InputError("device_strategies need a half or full car (the quarter car has one device)")
-            from ..simulation.vehicle import VehicleSimulation
-
             for s in self.strategies:  # names and mixtures (active, lqr act on the whole car) are checked now
                 VehicleSimulation(model, s, None, device_strategies=dict(self.device_strategies)).device_strategy_names()
 
@@ -174,16 +171,11 @@ class MonteCarloConfig:
         object.__setattr__(self, "seat", seat)
         if isinstance(self.vehicle, str) and self.vehicle == "quarter":
             return None
-        from ..vehicle.model import BUILTIN_VEHICLES, VehicleModel, inline_device_files, load_vehicle
-
         if isinstance(self.vehicle, VehicleModel):
             raise InputError("vehicle: pass a name, a vehicle file's path or its mapping (a job is stored as JSON)")
         if not isinstance(self.vehicle, (str, dict)):
             raise InputError(f"vehicle = {self.vehicle!r}: expected quarter, half, full, a file or a mapping")
         if isinstance(self.vehicle, str) and self.vehicle not in BUILTIN_VEHICLES:
-            from .._io import read_json
-            from ..exceptions import ParameterError
-
             data = read_json(self.vehicle, "vehicle file", ParameterError)
             data = inline_device_files(data, Path(self.vehicle).parent, str(self.vehicle))
             object.__setattr__(self, "vehicle", data)
@@ -223,18 +215,12 @@ class MonteCarloConfig:
 
 def default_lqr_gain():
     """LQR gain on the paper's linear quarter car with the H-infinity design's weights (alpha 4, beta 10)."""
-    from ..control import LTIPlant, lqr_gain
-    from ..control.strategies import ALL_STATES
-    from ..vehicle import hinf_plant_matrices
-
     return lqr_gain(LTIPlant(**hinf_plant_matrices(measure=ALL_STATES))).ravel()
 
 
 @functools.lru_cache(maxsize=16)
 def _prepared(cfg_json: str) -> tuple:
     """The simulations of a job, one per strategy, built once per process (the road changes per task)."""
-    from ..study.build import ControlSetup, build_simulation
-
     cfg = json.loads(cfg_json)
     material = MSRubber(MSRubberParameters.from_dict(cfg["params"]))
     device = MSRubberDevice(layers=int(cfg["layers"]), parallel_stiffness=cfg["parallel_stiffness"])
@@ -242,16 +228,12 @@ def _prepared(cfg_json: str) -> tuple:
                              resistance=cfg.get("resistance", 4.0), tesla_per_ampere=cfg.get("tesla_per_ampere", 0.25))
     vehicle = "quarter"
     if "vehicle" in cfg:
-        from ..vehicle.model import load_vehicle
-
         vehicle = load_vehicle(cfg["vehicle"])
     setup = ControlSetup(K=cfg["K"], lqr_K=cfg.get("lqr_K"), field_range_T=(cfg.get("B_lower", 0.0), cfg["B_upper"]),
                          force_mode=cfg["force_mode"], inverse_method=cfg["inverse_method"],
                          measure=tuple(cfg.get("measure", wang2021.HINF_MEASURE)), actuator=actuator,
                          seat=tuple(cfg.get("seat", (0.0, 0.0))),
                          device_strategies=dict(cfg["device_strategies"]) if cfg.get("device_strategies") else None)
-    from .tuning import strategy_setup
-
     constants = cfg.get("constants", {})
     spec = cfg.get("vehicle", "quarter")
 
@@ -272,8 +254,6 @@ def _simulate_realisation(cfg: dict, key: tuple, timings: dict | None = None) ->
     speed = cfg["speed_kmh"] / 3.6
     roads = (random_road(cfg["gq"], speed, duration=cfg["duration"], dt=cfg["dt"], seed=seed),)
     if "vehicle" in cfg and sims[0][1].model.type == "full":
-        from ..simulation.vehicle import track_width
-
         roads = random_road_pair(cfg["gq"], speed, cfg["duration"], cfg["dt"], seed, cfg["tracks"],
                                  track_width=track_width(sims[0][1].model))
     out = {}
@@ -484,8 +464,6 @@ def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], worke
     if redesign not in ("design", "decentralised"):
         raise InputError(f"redesign = {redesign!r}; choose 'design' or 'decentralised'")
     if any(n in ("alpha", "beta") for n in names):
-        from ..study.build import design_gain
-
         quarter = base.vehicle_name == "quarter" and isinstance(base.vehicle, str)
         for pt in points:
             vals = dict(zip(names, pt))

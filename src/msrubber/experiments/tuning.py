@@ -16,6 +16,7 @@ local processes or a Dask cluster, and, with an output folder, resumable.
 
 from __future__ import annotations
 
+import difflib
 import functools
 import hashlib
 import json
@@ -27,13 +28,23 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, ensure_dir
+from .._io import atomic_write_text, ensure_dir, read_json
 from ..control.strategies import ALL_STRATEGIES, GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C
-from ..exceptions import InputError
+from ..exceptions import InputError, ParameterError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
+from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
+from ..roads import random_road, random_road_pair
+from ..simulation import Simulation
+from ..simulation.vehicle import track_width
+from ..study.build import ControlSetup, build_simulation, design_gain, lqr_gain_for
+from ..vehicle import MSRubberDevice
+from ..vehicle.actuator import FieldActuator
+from ..vehicle.device import WANG2021_DEVICE
+from ..vehicle.model import load_vehicle
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
+from scipy.optimize import differential_evolution
 
 __all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "EvaluationSetup", "evaluate",
            "parse_constraint", "tune", "TuneResult", "explore", "ExploreResult", "non_dominated", "minimise",
@@ -131,8 +142,6 @@ def _metric(name: str) -> str:
     if name == "coil_energy":
         return "coil_energy_J"
     if name not in OBJECTIVES:
-        import difflib
-
         close = difflib.get_close_matches(name, OBJECTIVES, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise InputError(f"unknown metric {name!r}{hint}; choose from {', '.join(OBJECTIVES)}")
@@ -185,9 +194,6 @@ class EvaluationSetup:
             object.__setattr__(self, "params", {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
                                                 if k not in ("source", "calibration")})
         if isinstance(self.vehicle, str) and self.vehicle not in ("quarter", "half", "full"):
-            from .._io import read_json
-            from ..exceptions import ParameterError
-
             object.__setattr__(self, "vehicle", read_json(self.vehicle, "vehicle file", ParameterError))
 
     @property
@@ -254,21 +260,15 @@ def _check_variables(strategy: str, design, setup: EvaluationSetup) -> tuple[Tun
 @functools.lru_cache(maxsize=4)
 def _roads(setup_json: str) -> tuple:
     """The tuning roads (left, right) of a setup, generated once per process."""
-    from ..roads import random_road, random_road_pair
-
     s = json.loads(setup_json)
     speed = s["speed_kmh"] / 3.6
     out = []
     model = None
     if s["vehicle"] != "quarter":
-        from ..vehicle.model import load_vehicle
-
         model = load_vehicle(s["vehicle"])
     for i in range(int(s["realizations"]) + int(s.get("extra", 0))):
         seed = task_seed(s["seed"], i)
         if model is not None and model.type == "full":
-            from ..simulation.vehicle import track_width
-
             out.append(random_road_pair(s["gq"], speed, s["duration"], s["dt"], seed, s["tracks"],
                                         track_width=track_width(model)))
         else:
@@ -278,9 +278,6 @@ def _roads(setup_json: str) -> tuple:
 
 @functools.lru_cache(maxsize=256)
 def _gain(vehicle_json: str, alpha: float, beta: float, seed: int, device_json: str):
-    from ..study.build import design_gain
-    from ..vehicle import MSRubberDevice
-
     vehicle = json.loads(vehicle_json)
     device = MSRubberDevice(**json.loads(device_json)) if device_json else None
     return design_gain(vehicle, "design", alpha=alpha, beta=beta, seed=seed, quick=True, device=device).K
@@ -305,8 +302,6 @@ def strategy_setup(strategy: str, values: dict, base, vehicle="quarter", design_
         out = replace(out, K=_gain(json.dumps(vehicle, sort_keys=True), float(alpha), float(beta), int(design_seed),
                                    dev_json))
     if strategy == "lqr":
-        from ..study.build import lqr_gain_for
-
         out = replace(out, lqr_K=lqr_gain_for(vehicle, alpha, beta, values.get("rho", 1.0)))
     return out
 
@@ -322,12 +317,6 @@ def effective_values(values: dict, field_range_T) -> dict:
 
 def _simulation(setup: dict, strategy: str, values: dict):
     """The simulation of one candidate (``values``: tunables and design variables by name)."""
-    from ..materials import MSRubber, MSRubberParameters
-    from ..study.build import ControlSetup, build_simulation
-    from ..vehicle import MSRubberDevice
-    from ..vehicle.actuator import FieldActuator
-    from ..vehicle.device import WANG2021_DEVICE
-
     lo, hi = setup["field_range_T"]
     hi = values.get("field_max", hi)
     values = effective_values(values, (lo, hi))
@@ -342,8 +331,6 @@ def _simulation(setup: dict, strategy: str, values: dict):
     vehicle = setup["vehicle"]
     model = vehicle
     if vehicle != "quarter":
-        from ..vehicle.model import load_vehicle
-
         model = load_vehicle(vehicle)
     K = setup.get("gain")
     if strategy in ("hinf", "active") and K is None and "alpha" not in values and "beta" not in values:
@@ -371,8 +358,6 @@ def _evaluate_task(payload) -> dict:
 
 def _evaluate_candidate(setup, strategy, values, first, last) -> dict:
     roads = _roads(json.dumps({**setup, "extra": max(0, last - setup["realizations"])}, sort_keys=True))
-    from ..simulation import Simulation
-
     sim = _simulation(setup, strategy, values)
     out: dict[str, list] = {}
     for left, right in roads[first:last]:
@@ -569,8 +554,6 @@ def minimise(run, variables, metric: str, bounds=(), *, evaluations: int = 200, 
     feasible evaluation ``{"parameters", "objective", "feasible"}`` (the least infeasible if none is) and
     the score object, whose ``history`` lists every evaluation in order and ``cache`` their metrics.
     """
-    from scipy.optimize import differential_evolution
-
     n = len(variables)
     score = _Score(None, None, variables, metric, list(bounds), run, 1e3 * (scale + 1.0))
     # a population of 5-15 per variable, at most half the budget, so that the budget covers the first
@@ -787,7 +770,7 @@ def explore(strategies=("passive-on", "skyhook-continuous", "hinf", "active"),
     Every point is evaluated on the same roads. A strategy without variables (passive-off without design
     variables) is one point. The front is the non-dominated set of every evaluated point of the strategy.
     """
-    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.algorithms.moo.nsga2 import NSGA2  # heavy and optional: only here
     from pymoo.core.problem import Problem
     from pymoo.indicators.hv import HV
     from pymoo.optimize import minimize

@@ -7,19 +7,24 @@ bump result equals ``msrubber simulate`` with the same settings by construction 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..control import LTIPlant, closed_loop_hinf_norm
+from ..control import GainStructure, LTIPlant, closed_loop_hinf_norm, lqr_gain, synthesize_sof_hinf
 from ..control.strategies import ALL_STATES, make_strategy
 from ..exceptions import InputError
 from ..inverse import InverseOptions
-from ..materials import MSRubber, MSRubberParameters
+from ..materials import MSRubber, MSRubberParameters, load_parameters
 from ..parameter_sets import DEFAULT_FRACTIONAL, DEFAULT_MAXWELL, available_parameter_sets, get_parameter_set, wang2021
 from ..roads import RoadProfile, bump_road, random_road, random_road_pair, road_from_csv
+from ..simulation import IntegratorOptions, Simulation
+from ..simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
+from ..vehicle import hinf_plant_matrices
 from ..vehicle.actuator import FieldActuator
 from ..vehicle.device import EQ30_MODULUS, WANG2021_DEVICE
+from ..vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, vehicle_hinf_plant
+from ..vehicle.quarter_car import WANG2021_QUARTER_CAR
 
 __all__ = ["resolve_parameters", "quarter_plant", "design_gain", "GainChoice", "lqr_gain_for", "build_road",
            "ControlSetup", "build_simulation", "run_strategies", "paper_bump", "paper_random_road"]
@@ -27,8 +32,6 @@ __all__ = ["resolve_parameters", "quarter_plant", "design_gain", "GainChoice", "
 
 def resolve_parameters(spec: str | None, model: str = "maxwell") -> MSRubberParameters:
     """A parameter-set name or a parameters JSON file (None: the default set of ``model``)."""
-    from ..materials import load_parameters
-
     if spec is None:
         return get_parameter_set(DEFAULT_MAXWELL if model == "maxwell" else DEFAULT_FRACTIONAL)
     if spec in available_parameter_sets():
@@ -56,11 +59,6 @@ def quarter_plant(alpha: float = wang2021.HINF_ALPHA, beta: float = wang2021.HIN
                   measure=wang2021.HINF_MEASURE, device=None) -> LTIPlant:
     """The paper's quarter-car design plant (Eqs. 19-27) for weights ``alpha``, ``beta`` [-]; with a
     ``device`` (:class:`~msrubber.vehicle.MSRubberDevice`), its linearised stiffness (Eq. 30) and damper."""
-    from dataclasses import replace
-
-    from ..vehicle import hinf_plant_matrices
-    from ..vehicle.quarter_car import WANG2021_QUARTER_CAR
-
     car = WANG2021_QUARTER_CAR
     if device is not None:
         car = replace(car, k_s=device.parallel_stiffness + device.linear_stiffness(EQ30_MODULUS), c_s=device.damping)
@@ -121,14 +119,10 @@ def design_gain(vehicle="quarter", gain="design", *, alpha: float = wang2021.HIN
     :data:`~msrubber.vehicle.model.VEHICLE_MAX_GAIN_NORM` in plant units, docs V2). ``quick`` uses
     :data:`QUICK_DESIGN` (for tuning, which redesigns the gain for every candidate).
     """
-    from ..control import GainStructure, synthesize_sof_hinf
-
     quarter = isinstance(vehicle, str) and vehicle == "quarter"
     if quarter:
         plant, model, bound, structure = quarter_plant(alpha, beta, measure, device), None, None, None
     else:
-        from ..vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, vehicle_hinf_plant
-
         model = load_vehicle(vehicle)
         if tuple(measure) != wang2021.HINF_MEASURE:
             raise InputError("a vehicle's plant measures (tire deflection, body velocity) at every corner")
@@ -162,13 +156,7 @@ def lqr_gain_for(vehicle="quarter", alpha: float = wang2021.HINF_ALPHA, beta: fl
     (``rho`` weighs the control, :func:`~msrubber.control.lqr_gain`), or on a vehicle's [q, q']
     (:func:`~msrubber.simulation.vehicle.vehicle_lqr_gain`)."""
     if isinstance(vehicle, str) and vehicle == "quarter":
-        from ..control import lqr_gain
-        from ..vehicle import hinf_plant_matrices
-
         return lqr_gain(LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=ALL_STATES)), rho=rho).ravel()
-    from ..vehicle.model import load_vehicle
-    from ..simulation.vehicle import vehicle_lqr_gain
-
     return vehicle_lqr_gain(load_vehicle(vehicle), alpha=alpha, beta=beta, rho=rho)
 
 
@@ -188,8 +176,6 @@ def build_road(road, model=None) -> tuple[RoadProfile, RoadProfile | None, float
         speed = (wang2021.RANDOM_ROAD["speed_kmh"] if road.speed_kmh is None else road.speed_kmh) / 3.6
         duration = road.duration or wang2021.RANDOM_ROAD["duration"]
         if full:
-            from ..simulation.vehicle import track_width
-
             left, right = random_road_pair(road.gq, speed, duration, road.dt, road.seed, road.tracks,
                                            track_width=track_width(model))
             return left, right, speed
@@ -234,8 +220,6 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
                      integrator=None, device=WANG2021_DEVICE):
     """One simulation: the quarter-car fast path (:class:`~msrubber.simulation.Simulation`) for the
     paper's car, else a :class:`~msrubber.simulation.vehicle.VehicleSimulation`."""
-    from ..simulation import IntegratorOptions, Simulation
-
     integ = integrator or IntegratorOptions()
     lo, hi = setup.field_range_T
     if isinstance(vehicle, str) and vehicle == "quarter":
@@ -247,8 +231,6 @@ def build_simulation(strategy: str, road: RoadProfile | None, *, material: MSRub
                               lqr_gain=setup.lqr_K, **setup.constants)
         return Simulation(strat, road, material=material, device=device, inverse_method=setup.inverse_method,
                           inverse_options=setup.inverse_options, integrator=integ, actuator=setup.actuator)
-    from ..simulation.vehicle import VehicleSimulation
-
     return VehicleSimulation(vehicle, strategy, road, speed=speed, right_road=right, material=material,
                              gain=setup.K, lqr_gain=setup.lqr_K, force_mode=setup.force_mode,
                              inverse_method=setup.inverse_method, inverse_options=setup.inverse_options,
