@@ -211,3 +211,31 @@ def test_a_study_takes_a_built_in_car_with_the_damper():
     st = parse_study('[study]\nname = "mr"\n[vehicle]\ntype = "half-mr"\n[[roads]]\nname = "bump"\n'
                      'kind = "bump"\nspeed_kmh = 30\n')
     assert st.vehicle == "half-mr" and not st.builtin_quarter
+
+
+def test_the_shipped_utfsm_damper_reproduces_the_measured_records():
+    """The built-in ``utfsm2022`` set (identified from the 30 full records) predicts the decimated records in
+    tests/data to the per-record errors of its fit (7.7-20 %), at every current: measured data, not the
+    model's own."""
+    from pathlib import Path
+
+    from msrubber.identification.records import import_utfsm
+    from msrubber.identification.rig_fit import relative_rms_error
+    from msrubber.mrdamper import simulate_force
+    from msrubber.parameter_sets import get_damper_parameter_set
+
+    params, top = get_damper_parameter_set("utfsm2022")
+    assert top == 1.0 and params.command_unit == "A"
+    folder = Path(__file__).resolve().parents[1] / "data" / "mr-damper-utfsm"
+    errors = {}
+    for f in sorted(folder.glob("*.txt")):
+        rec = import_utfsm(f)
+        force, bad = simulate_force(params, rec.motion, np.gradient(rec.motion, rec.dt), rec.excitation, rec.dt)
+        assert bad == 0
+        errors[f.name] = relative_rms_error(rec.load, force)
+    assert len(errors) == 30 and max(errors.values()) < 0.25 and np.median(list(errors.values())) < 0.16, errors
+    # a car with it runs every law
+    res = VehicleSimulation(vehicle_from_dict({"type": "quarter", "device": {"type": "mr-damper",
+                                                                             "parameters": "utfsm2022"}}),
+                            "skyhook", bump_road(duration=0.5)).run()
+    assert set(np.unique(res.field_T[1:, 0])) <= {0.0, 1.0}

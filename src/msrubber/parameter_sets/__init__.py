@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..exceptions import ParameterError
 from ..materials.parameters import MSRubberParameters
 from ..mrdamper.parameters import BoucWenParameters
-from . import spencer1997, wang2021
+from . import spencer1997, utfsm2022, wang2021
 
 __all__ = ["get_parameter_set", "available_parameter_sets", "DEFAULT_MAXWELL", "DEFAULT_FRACTIONAL",
            "get_damper_parameter_set", "available_damper_parameter_sets"]
@@ -43,6 +43,7 @@ def get_parameter_set(name: str) -> MSRubberParameters:
 #: MR dampers (Bouc-Wen parameters) by name, with the command range [A or V] of their identification
 _DAMPERS: dict[str, tuple[BoucWenParameters, float]] = {
     "spencer1997": (spencer1997.damper, spencer1997.COMMAND_MAX_V),
+    "utfsm2022": (utfsm2022.damper, utfsm2022.COMMAND_MAX_A),
 }
 
 
