@@ -455,7 +455,7 @@ MUTATIONS = [
              ("tests/regression/test_paper_values.py",)),
     Mutation("paper-hinf-k", "parameter_sets/wang2021.py", "HINF_K = (8945.9, 2952.2)", "HINF_K = (8945.9, 2925.2)",
              ("tests/regression/test_paper_values.py",)),
-    Mutation("cli-speed-kmh", "cli.py", '    if road_kind == "bump":\n        speed = 25.0 if speed_kmh is None else speed_kmh / 3.6',
+    Mutation("cli-speed-kmh", "cli/simulate.py", '    if road_kind == "bump":\n        speed = 25.0 if speed_kmh is None else speed_kmh / 3.6',
              '    if road_kind == "bump":\n        speed = 25.0 if speed_kmh is None else speed_kmh / 3.0', (I + "test_cli_simulate.py::test_half_car_on_the_bump_at_a_given_speed_equals_the_api",)),
     Mutation("plot-not-written", "plotting/simulation.py", '        fig.savefig(tmp, dpi=120, format="png")',
              '        pass', (I + "test_cli_simulate.py",)),

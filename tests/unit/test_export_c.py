@@ -258,8 +258,11 @@ def test_export_c_command(tmp_path, monkeypatch):
     assert code == 0, err
     d = json.loads(out)
     assert d["state_bytes"] == 64 and d["code_bytes"] > 0 and d["method"] == "bisection"
-    assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == ["example_main.c", "msrubber_material.c",
-                                                                    "msrubber_material.h", "msrubber_params.h"]
+    assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == ["example_main.c", "mount_main.c",
+                                                                    "msrubber_material.c", "msrubber_material.h",
+                                                                    "msrubber_mount.c", "msrubber_mount.h",
+                                                                    "msrubber_params.h"]
+    assert d["mount_state_bytes"] > d["state_bytes"]
     assert "#define MSR_METHOD 0" in (tmp_path / "lib" / "msrubber_params.h").read_text()
     (tmp_path / "dev.json").write_text(json.dumps({"device": {"layers": 8, "stacks": 4, "layer_area": 0.02}}))
     code, out, err = invoke(["export", "c", "--out", "libd", "--device", "dev.json", "--no-compile"], tmp_path)
