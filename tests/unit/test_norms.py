@@ -122,10 +122,10 @@ def test_same_seed_same_gain():
 
 def test_refinement_survives_a_norm_that_always_fails(monkeypatch):
     """A trial point whose norm cannot be computed is rejected: the design still ends with a gain."""
-    import msrubber.control.hinf as H
     from msrubber import SolverError
+    from msrubber.control.hinf import bounds, objective
 
-    real = H.closed_loop_hinf_norm
+    real = objective.closed_loop_hinf_norm
     calls = {"n": 0}
 
     def flaky(plant, K, method="auto", **kwargs):
@@ -134,7 +134,8 @@ def test_refinement_survives_a_norm_that_always_fails(monkeypatch):
             raise SolverError("simulated failure of every norm algorithm")
         return real(plant, K, method=method, **kwargs)
 
-    monkeypatch.setattr(H, "closed_loop_hinf_norm", flaky)
+    for module in (objective, bounds):  # every caller of the norm in the design
+        monkeypatch.setattr(module, "closed_loop_hinf_norm", flaky)
     d = synthesize_sof_hinf(LTIPlant(**hinf_plant_matrices()), seed=1)
     assert d.stable and d.gamma < 8.5
 

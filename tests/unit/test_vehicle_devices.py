@@ -9,6 +9,7 @@ file's errors.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,25 +75,40 @@ def test_the_quarter_car_with_an_mr_damper_agrees_with_a_stiff_ode_solver(strate
     assert np.all(res.field_T[1:, 0] == u)
 
 
-def test_the_dampers_force_in_a_car_is_the_damper_kernels_force_on_the_cars_deflection():
-    """A half car, MS rubber at the front and the damper at the rear under on-off skyhook: the rear force
-    equals the damper model run alone on the rear's deflection, Newmark rate and applied command."""
-    spec = {"type": "half", "body_mass": 1043.0, "pitch_inertia": 1478.0, "front_distance": 1.194,
-            "rear_distance": 1.306, "rear": {"device": {"type": "mr-damper", "parameters": "spencer1997"}}}
-    model = vehicle_from_dict(spec)
-    res = VehicleSimulation(model, "skyhook", bump_road(duration=1.0)).run()
-    rear = model.device_names.index("rear")
+@pytest.mark.parametrize("road", ["bump", "random"])
+def test_the_dampers_force_in_a_car_is_the_damper_kernels_force_on_the_cars_deflection(road):
+    """MS rubber and the damper in one car under on-off skyhook: the damper's force equals the damper model
+    run alone on its deflection, Newmark rate and applied command, from rest at its start deflection
+    (``[x, x', z, y] = [x0, 0, 0, x0]``). A half car on the bump (the damper at the rear; x0 = 0), and a full
+    car on a random road with independent tracks (the damper at the rear left): its four tires start at
+    elevations off one plane, so the static position warps the body and x0 is not 0."""
+    from msrubber.roads import random_road_pair
+
+    damper = {"device": {"type": "mr-damper", "parameters": "spencer1997"}}
+    if road == "bump":
+        model = vehicle_from_dict({"type": "half", "body_mass": 1043.0, "pitch_inertia": 1478.0,
+                                   "front_distance": 1.194, "rear_distance": 1.306, "rear": damper})
+        res = VehicleSimulation(model, "skyhook", bump_road(duration=1.0)).run()
+        rear = model.device_names.index("rear")
+    else:
+        model = vehicle_from_dict({"type": "full", "body_mass": 2086.5, "pitch_inertia": 2955.7, "roll_inertia": 1078.5,
+                                   "front_distance": 1.194, "rear_distance": 1.306, "front_track": 2.2,
+                                   "rear_track": 2.2, "rear_left": damper})
+        left, right = random_road_pair(64e-6, 60 / 3.6, 1.0, 1e-3, 2, "independent")
+        res = VehicleSimulation(model, "skyhook", left, speed=60 / 3.6, right_road=right).run()
+        rear = model.device_names.index("rear_left")
     dev = model.devices[rear]
     x = res.q @ model.L[rear]
     xd = res.v @ model.L[rear]
     u = res.field_T[:, rear]
     assert set(np.unique(u[1:])) == {0.0, spencer1997.COMMAND_MAX_V}  # on-off between the damper's bounds
+    assert (abs(x[0]) > 1e-6) == (road == "random")  # random: 25 um
     F, _, bad = simulate_path(x[1:], xd[1:], u[1:], res.dt, dev.substeps(res.dt), SPENCER.as_array(),
                               np.array([x[0], xd[0], 0.0, x[0]]))
     assert bad == 0
     np.testing.assert_allclose(res.device_force[1:, rear], F - SPENCER.f0, rtol=0, atol=1e-6 * np.max(np.abs(F)))
-    # the front is the MS rubber: its field is in tesla, on-off between 0 and the top of the field range
-    assert np.max(res.field_T[:, 1 - rear]) == pytest.approx(0.83, abs=0.02)
+    # the others are MS rubber: their field is in tesla, on-off between 0 and the top of the field range
+    assert set(np.unique(np.delete(res.field_T[1:], rear, axis=1))) <= {0.0, 0.83}
 
 
 @pytest.mark.parametrize("strategy", ["passive-off", "passive-on", "skyhook", "hinf", "skyhook-continuous",
@@ -239,3 +255,40 @@ def test_the_shipped_utfsm_damper_reproduces_the_measured_records():
                                                                              "parameters": "utfsm2022"}}),
                             "skyhook", bump_road(duration=0.5)).run()
     assert set(np.unique(res.field_T[1:, 0])) <= {0.0, 1.0}
+
+
+def test_a_study_identifies_an_mr_damper_from_rig_records_and_runs_it_in_the_car(tmp_path):
+    """``[device] model = "bouc-wen"`` with records: the damper is fitted (then cached), put at every corner,
+    and the strategies run with it; its simulation equals VehicleSimulation of the same car built by hand
+    from the fitted parameters. Errors name the key."""
+    from msrubber.study.build import build_road
+    from msrubber.study.pipeline import run_study
+    from msrubber.study.spec import StudyError, parse_study
+
+    data = Path(__file__).resolve().parents[1] / "data" / "mr-damper-utfsm"
+    r = CliRunner().invoke(cli, ["records", "import", str(data / "5mm3Hz0A.txt"), str(data / "5mm3Hz1A.txt"),
+                                 "--out-dir", str(tmp_path), "-q"])
+    assert r.exit_code == 0, r.output
+    text = ('[study]\nname = "mr"\n[device]\nrecords = ["5mm3Hz0A.csv", "5mm3Hz1A.csv"]\n[device.fit]\nstarts = 1\n'
+            '[control]\nstrategies = ["passive-off", "skyhook"]\n'
+            '[[roads]]\nname = "bump"\nkind = "bump"\nspeed_kmh = 90.0\nduration = 0.5\n')
+    (tmp_path / "mr.toml").write_text(text)
+    res = run_study(tmp_path / "mr.toml", tmp_path / "out")
+    assert [s.stage for s in res.stages][:2] == ["device", "material"] and res.stages[0].status == "ran"
+    assert res.device["relative_rms_error"]["overall"] < 0.25
+    params = res.device["parameters"]
+    car = vehicle_from_dict({"type": "quarter", "device": {"type": "mr-damper", "parameters": params,
+                                                           "command_max": 1.0}})
+    left, _, speed = build_road(res.study.roads[0], car)
+    ref = VehicleSimulation(car, "skyhook", left, speed=speed).run().metrics
+    assert res.results["bump"]["skyhook"]["body_acceleration"]["mean"] == pytest.approx(ref["body_acceleration"],
+                                                                                       rel=1e-12)
+    assert (tmp_path / "out" / "device.json").exists() and "MR damper" in (tmp_path / "out" / "report.md").read_text()
+    again = run_study(tmp_path / "mr.toml", tmp_path / "out")
+    assert again.stages[0].status == "cached"
+    with pytest.raises(StudyError, match="device.records"):
+        parse_study(text.replace('records = ["5mm3Hz0A.csv", "5mm3Hz1A.csv"]\n', 'command_max = 1.0\n'),
+                    base=tmp_path)
+    with pytest.raises(StudyError, match="not both"):
+        parse_study('[material]\nrecords = ["5mm3Hz0A.csv"]\n' + text, base=tmp_path)
+

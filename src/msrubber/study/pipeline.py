@@ -18,6 +18,7 @@ import json
 import math
 import shutil
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -30,7 +31,11 @@ from ..exceptions import InputError
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import available_parameter_sets
 from ..vehicle.actuator import FieldActuator
-from ..vehicle.model import BUILTIN_VEHICLES, inline_device_files
+from ..identification import IdentifiabilityWarning
+from ..identification.records import read_record_csv
+from ..identification.rig_fit import Frame, fit_records
+from ..mrdamper.parameters import BoucWenParameters
+from ..vehicle.model import BUILTIN_VEHICLES, builtin_vehicle_spec, inline_device_files, with_devices
 from .build import ControlSetup, GainChoice, build_road, design_gain, lqr_gain_for, resolve_parameters, run_strategies
 from .spec import RoadSpec, Study, load_study
 
@@ -95,6 +100,7 @@ class StudyResult:
     stages: list = field(default_factory=list)
     out_dir: Path | None = None
     outputs: dict = field(default_factory=dict)
+    device: dict | None = None  #: the MR damper's fit (``[device]``), as :meth:`RecordFitResult.to_dict`
 
     def to_dict(self) -> dict:
         """The ``study run --json`` object: parameters, hinf ``{gamma, K, ...}``, results, report, stages."""
@@ -102,7 +108,10 @@ class StudyResult:
                 "parameters": {k: v for k, v in self.parameters.to_dict().items() if k not in ("source", "calibration")},
                 "hinf": self.hinf, "results": self.results,
                 "report": str(self.outputs.get("report")) if self.outputs.get("report") else None,
-                "stages": [s.to_dict() for s in self.stages]}
+                "stages": [s.to_dict() for s in self.stages],
+                **({"device": {"parameters": self.device["parameters"],
+                               "relative_rms_error": self.device["relative_rms_error"]}}
+                   if self.device is not None else {})}
 
     def summary(self) -> str:
         """A few lines for the terminal: the stages and, per road, each strategy's first metrics."""
@@ -189,12 +198,6 @@ def _records_stage(study: Study, vehicle, cache: _Cache, say):
         say(f"material: the fit of the records {names} from the cache")
         return (MSRubberParameters.from_dict(hit["parameters"]), hit["fit"],
                 StageRecord("material", key, "cached", time.perf_counter() - t0, names))
-    import warnings
-
-    from ..identification import IdentifiabilityWarning
-    from ..identification.records import read_record_csv
-    from ..identification.rig_fit import Frame, fit_records
-
     say(f"material: fitting the MS-rubber model to {len(study.material_records)} rig records ...")
     frame = Frame("material", dev.strain_per_deflection, dev.force_per_stress, tpa)
     with warnings.catch_warnings():
@@ -208,6 +211,42 @@ def _records_stage(study: Study, vehicle, cache: _Cache, say):
     cache.put("material", key, {"parameters": params.to_dict(), "fit": fit})
     say(f"    relative RMS force error {100 * res.relative_rms_error['overall']:.2f} % (overall)")
     return params, fit, StageRecord("material", key, "ran", time.perf_counter() - t0, names)
+
+
+def _device_stage(study: Study, vehicle, cache: _Cache, say) -> tuple[dict, dict, StageRecord]:
+    """``[device]``: an MR damper (Bouc-Wen) fitted to the rig records in force units, put at every corner of
+    the vehicle. Returns the vehicle's mapping with the damper inline, the fit, and the stage's record."""
+    t0 = time.perf_counter()
+    d = study.device
+    names = ", ".join(Path(p).name for p in d["records"])
+    opts = {k: v for k, v in d.items() if k not in ("records", "validate")}
+    key = _hash({"device": opts, "records": [_file_hash(p) for p in d["records"]],
+                 "validate": [_file_hash(p) for p in d["validate"]], "version": __version__})
+    records = [read_record_csv(p) for p in d["records"]]
+    if any(r.excitation_kind != "current_A" for r in records):
+        raise InputError(f"{study.origin}: device.records: an MR damper's records give the coil current (current_A)")
+    hit = cache.get("device", key)
+    if hit is not None:
+        say(f"device: the fit of the damper's records {names} from the cache")
+        params, fit, status = BoucWenParameters.from_dict(hit["parameters"]), hit["fit"], "cached"
+    else:
+        say(f"device: fitting the Bouc-Wen MR damper to {len(records)} rig records ...")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IdentifiabilityWarning)
+            res = fit_records(records, "bouc-wen", frame=Frame("force"),
+                              validate=[read_record_csv(p) for p in d["validate"]], starts=d["fit"]["starts"],
+                              seed=d["fit"]["seed"], max_substep=d["max_substep"])
+        params = res.bouc_wen_parameters()
+        fit = {**res.to_dict(), "kind": "device-records",
+               "report_markdown": f"# Fit of the MR damper's rig records\n\n```\n{res.summary()}```\n"}
+        cache.put("device", key, {"parameters": params.to_dict(), "fit": fit})
+        say(f"    relative RMS force error {100 * res.relative_rms_error['overall']:.2f} % (overall)")
+        status = "ran"
+    top = d["command_max"] if d["command_max"] is not None else max(float(np.max(np.abs(r.excitation))) for r in records)
+    device = {"type": "mr-damper", "parameters": params.to_dict(), "command_max": top,
+              **{k: d[k] for k in ("parallel_stiffness", "damping", "max_substep", "coil_resistance")}}
+    spec = vehicle if isinstance(vehicle, dict) else builtin_vehicle_spec(vehicle)
+    return with_devices(spec, device), fit, StageRecord("device", key, status, time.perf_counter() - t0, names)
 
 
 def _material_stage(study: Study, cache: _Cache, say, vehicle="quarter") -> tuple[MSRubberParameters, dict | None,
@@ -377,6 +416,10 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
     stages = []
 
     vehicle = _vehicle_spec(study)
+    device_fit = None
+    if study.device is not None:
+        vehicle, device_fit, rec = _device_stage(study, vehicle, cache, say)
+        stages.append(rec)
     params, fit, rec = _material_stage(study, cache, say, vehicle)
     stages.append(rec)
     model = None
@@ -412,7 +455,7 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
             per, folder, status = _single_road(study, road, params, vehicle, model, setup, key, cache, say, metrics)
         results[road.name], folders[road.name] = per, folder
         stages.append(StageRecord(f"road:{road.name}", key, status, time.perf_counter() - t0))
-    res = StudyResult(study, params, fit, hinf, results, stages, out)
+    res = StudyResult(study, params, fit, hinf, results, stages, out, device=device_fit)
     say("report: writing ...")
     res.outputs = _write(res, folders, vtype)
     return res
@@ -482,6 +525,12 @@ def _write(res: StudyResult, folders: dict, vtype: str) -> dict:
     if res.fit is not None:
         atomic_write_text(d / "fit.md", res.fit["report_markdown"])
         outputs["fit_report"] = d / "fit.md"
+    if res.device is not None:
+        atomic_write_text(d / "device_fit.md", res.device["report_markdown"])
+        atomic_write_text(d / "device.json", json.dumps({k: v for k, v in res.device.items()
+                                                         if k != "report_markdown"}, indent=2) + "\n")
+        outputs["device_fit_report"] = d / "device_fit.md"
+        outputs["device"] = d / "device.json"
     p = d / "report.md"
     atomic_write_text(p, _report(res, figures, vtype))
     outputs["report"] = p
@@ -495,6 +544,11 @@ def _report(res: StudyResult, figures: dict, vtype: str) -> str:
         L += [st.description, ""]
     L += [f"msrubber {__version__}; study file `{Path(st.origin).name}` (copied as `study.toml`). Every number "
           "below comes from this run or its cache (`stages.json`).", "", "## Material", ""]
+    if res.device is not None:
+        e = res.device["relative_rms_error"]
+        L.append(f"The devices are an MR damper (Bouc-Wen, Spencer et al. 1997) fitted to the rig records "
+                 f"{', '.join(Path(p).name for p in st.device['records'])} (relative RMS force error "
+                 f"{_fmt(100 * e['overall'])} % overall; `device_fit.md`, `device.json`), at every corner.")
     if res.fit is not None and res.fit.get("kind") == "records":
         e = res.fit["relative_rms_error"]
         L.append(f"Fitted to {len(e['records'])} rig records ({', '.join(f'`{n}`' for n in e['records'])}; relative RMS "

@@ -28,6 +28,7 @@ from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
 from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
 from ..roads import road_from_csv
+from ..vehicle.device import MR_DAMPER_PARALLEL_STIFFNESS
 from ..vehicle.model import BUILTIN_VEHICLES, load_vehicle
 
 __all__ = ["Study", "RoadSpec", "StudyError", "load_study", "parse_study", "study_template", "paper_study_text",
@@ -287,11 +288,16 @@ class Study:
     material_records: tuple = ()
     material_validate: tuple = ()
     geometry: dict | None = None
+    #: ``[device]``: an MR damper identified from rig records at every corner (``model``, ``records``,
+    #: ``validate``, ``command_max`` [A] or None for the records' largest current, ``parallel_stiffness``,
+    #: ``damping``, ``max_substep``, ``coil_resistance``, ``fit``), or None
+    device: dict | None = None
 
     @property
     def builtin_quarter(self) -> bool:
-        """Whether the vehicle is the paper's quarter car (the 2-DOF fast path and the paper's plant)."""
-        return self.vehicle == "quarter"
+        """Whether the vehicle is the paper's quarter car with its MS rubber (the 2-DOF fast path and the
+        paper's plant)."""
+        return self.vehicle == "quarter" and self.device is None
 
     def road(self, name: str) -> RoadSpec:
         for r in self.roads:
@@ -403,6 +409,37 @@ def _material(sec: _Section, base: Path, seed: int):
     fit.done()
     sec.done()
     return params, data, opts, records, validate, geometry
+
+
+def _device_section(sec: _Section, base: Path, seed: int, material_records: tuple) -> dict | None:
+    """``[device]``: the vehicle's devices replaced by an MR damper identified from rig records (None without
+    the section)."""
+    if not sec.data:
+        sec.done()
+        return None
+    model = sec.text("model", "bouc-wen", ("bouc-wen",))
+    if not sec.has("records"):
+        sec.fail("records", None, "[device] needs records = [\"a.csv\", ...], the rig records of the damper")
+    if material_records:
+        sec.fail("records", sec.data["records"], "give [material] records (an MS-rubber device) or [device] records "
+                                                 "(an MR damper at every corner), not both")
+    records = _paths(sec, "records", base)
+    validate = _paths(sec, "validate", base) if sec.has("validate") else ()
+    _deep(sec, "records", list(records), lambda v: _read_records([*records, *validate]))
+    out = {"model": model, "records": records, "validate": validate,
+           "command_max": sec.number("command_max", None, low=0.0, low_open=True, high=1e3, unit="A")
+           if sec.has("command_max") else None,
+           "parallel_stiffness": sec.number("parallel_stiffness", MR_DAMPER_PARALLEL_STIFFNESS, low=0.0, high=1e9,
+                                            unit="N/m"),
+           "damping": sec.number("damping", 0.0, low=0.0, high=1e9, unit="N s/m"),
+           "max_substep": sec.number("max_substep", 1e-3, low=0.0, low_open=True, high=0.1, unit="s"),
+           "coil_resistance": sec.number("coil_resistance", 4.0, low=0.0, low_open=True, high=1e6, unit="ohm")}
+    fit = sec.sub("fit")
+    out["fit"] = {"starts": fit.number("starts", 8, low=1, high=1000, integer=True),
+                  "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True)}
+    fit.done()
+    sec.done()
+    return out
 
 
 def _pair(sec: _Section, name: str, default, unit: str, low=None, high=None):
@@ -615,7 +652,8 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     tracks = veh.text("tracks", "correlated", ("identical", "independent", "correlated"))
     veh.done()
 
-    control = _control(top.sub("control"), vehicle == "quarter", seed)
+    device = _device_section(top.sub("device"), base, seed, records)
+    control = _control(top.sub("control"), vehicle == "quarter" and device is None, seed)
 
     act = top.sub("actuator")
     actuator = {"tau_B": act.number("tau_b", 0.0, low=0.0, high=1e3, unit="s"),
@@ -647,7 +685,7 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
                  inverse_method=control[8], constants=control[9], actuator=actuator, dt=dt, roads=tuple(roads),
                  origin=origin, text=text,
                  description=description, lines=lines, material_records=records, material_validate=validate,
-                 geometry=geometry)
+                 geometry=geometry, device=device)
 
 
 def load_study(path: str | Path) -> Study:

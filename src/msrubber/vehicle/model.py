@@ -41,7 +41,7 @@ from .quarter_car import WANG2021_QUARTER_CAR
 
 __all__ = ["VehicleModel", "quarter_vehicle", "half_vehicle", "full_vehicle", "vehicle_from_dict", "load_vehicle",
            "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS", "load_device",
-           "inline_device_files"]
+           "inline_device_files", "builtin_vehicle_spec", "spencer_damper", "with_devices"]
 
 GRAVITY = 9.80665
 _DEVICE_KEYS = ("layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")
@@ -296,27 +296,47 @@ def spencer_damper() -> MRDamperDevice:
     return MRDamperDevice(params, command_max)
 
 
-def builtin_vehicle(name: str) -> VehicleModel:
-    """``quarter`` (the paper's), ``half`` or ``full`` (Project Chrono's generic chassis with the paper's
+def builtin_vehicle_spec(name: str) -> dict:
+    """A built-in vehicle as a vehicle file's mapping (JSON values only; :func:`builtin_vehicle` builds it):
+    ``quarter`` (the paper's), ``half`` or ``full`` (Project Chrono's generic chassis with the paper's
     corners at each wheel); with ``-mr`` (``quarter-mr``, ...), the same car with Spencer et al.'s (1997) MR
     damper (:func:`spencer_damper`) at every corner in place of the MS-rubber device."""
     ch = CHRONO_GENERIC_CHASSIS
     base, mr = (name[:-3], True) if isinstance(name, str) and name.endswith("-mr") else (name, False)
-    dev = spencer_damper() if mr else None
     note = "; Spencer et al. (1997)'s MR damper at every corner" if mr else ""
-    axle = {"device": dev} if mr else None
+    corner = {"device": {"type": "mr-damper", "parameters": "spencer1997"}} if mr else {}
     if base == "quarter":
-        return quarter_vehicle(device=dev, source=(WANG2021_QUARTER_CAR.source + note) if mr else "")
+        return {"type": "quarter", **corner, "source": WANG2021_QUARTER_CAR.source + note}
     if base == "half":
         # the half car carries half the body (one side) and half the pitch inertia
-        return half_vehicle(ch["mass"] / 2, ch["pitch_inertia"] / 2, ch["front_distance"], ch["rear_distance"],
-                            front=axle, rear=axle,
-                            source=_BUILTIN_SOURCE + "; one side of the car (half the mass and pitch inertia)" + note)
+        return {"type": "half", "body_mass": ch["mass"] / 2, "pitch_inertia": ch["pitch_inertia"] / 2,
+                "front_distance": ch["front_distance"], "rear_distance": ch["rear_distance"],
+                "front": dict(corner), "rear": dict(corner),
+                "source": _BUILTIN_SOURCE + "; one side of the car (half the mass and pitch inertia)" + note}
     if base == "full":
-        return full_vehicle(ch["mass"], ch["pitch_inertia"], ch["roll_inertia"], ch["front_distance"],
-                            ch["rear_distance"], ch["track"], ch["track"], front_left=axle, front_right=axle,
-                            rear_left=axle, rear_right=axle, source=_BUILTIN_SOURCE + note)
+        return {"type": "full", "body_mass": ch["mass"], "pitch_inertia": ch["pitch_inertia"],
+                "roll_inertia": ch["roll_inertia"], "front_distance": ch["front_distance"],
+                "rear_distance": ch["rear_distance"], "front_track": ch["track"], "rear_track": ch["track"],
+                **{c: dict(corner) for c in FULL_CORNERS}, "source": _BUILTIN_SOURCE + note}
     raise ParameterError(f"unknown vehicle {name!r}; choose {', '.join(BUILTIN_VEHICLES)} or a vehicle file (JSON)")
+
+
+def with_devices(spec: Mapping, device: Mapping) -> dict:
+    """A vehicle file's mapping with ``device`` (a device object of the file format) at every corner."""
+    if not isinstance(spec, Mapping) or spec.get("type") not in _KEYS:
+        raise ParameterError(f"expected a vehicle's mapping with a type (quarter, half or full), got {spec!r}")
+    out = dict(spec)
+    if out["type"] == "quarter":
+        out["device"] = dict(device)
+        return out
+    for corner in (("front", "rear") if out["type"] == "half" else FULL_CORNERS):
+        out[corner] = {**(out.get(corner) or {}), "device": dict(device)}
+    return out
+
+
+def builtin_vehicle(name: str) -> VehicleModel:
+    """A built-in vehicle by name (:func:`builtin_vehicle_spec`)."""
+    return vehicle_from_dict(builtin_vehicle_spec(name), origin=name)
 
 
 BUILTIN_VEHICLES = ("quarter", "half", "full", "quarter-mr", "half-mr", "full-mr")
