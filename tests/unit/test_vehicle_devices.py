@@ -292,3 +292,19 @@ def test_a_study_identifies_an_mr_damper_from_rig_records_and_runs_it_in_the_car
     with pytest.raises(StudyError, match="not both"):
         parse_study('[material]\nrecords = ["5mm3Hz0A.csv"]\n' + text, base=tmp_path)
 
+
+
+def test_explore_takes_a_car_with_the_damper(tmp_path):
+    """The Pareto search runs on ``quarter-mr`` (the damper's car by its built-in name) and on a
+    vehicle file with a damper file beside it."""
+    (tmp_path / "damper.json").write_text(json.dumps(SPENCER.to_dict()))
+    (tmp_path / "car.json").write_text(json.dumps(
+        {"type": "quarter", "device": {"type": "mr-damper", "parameters": "damper.json", "command_max": 2.25}}))
+    for i, vehicle in enumerate(("quarter-mr", str(tmp_path / "car.json"))):
+        r = CliRunner().invoke(cli, ["explore", "--vehicle", vehicle, "--out", str(tmp_path / f"ex{i}"),
+                                     "--strategies", "skyhook-continuous",
+                                     "--objectives", "weighted_body_acceleration,dynamic_tire_load", "--population",
+                                     "4", "--generations", "1", "--realizations", "2", "--duration", "0.5",
+                                     "--workers", "1", "--json", "-q"])
+        assert r.exit_code == 0, r.output
+        assert json.loads(r.output)["strategies"]["skyhook-continuous"]["front"]

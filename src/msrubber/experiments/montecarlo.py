@@ -14,14 +14,13 @@ import json
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, ensure_dir, read_json
+from .._io import atomic_write_text, ensure_dir
 from ..control import LTIPlant, lqr_gain
 from ..control.strategies import ALL_STATES, ALL_STRATEGIES, PAPER_STRATEGIES
-from ..exceptions import InputError, LimitError, ParameterError
+from ..exceptions import InputError, LimitError
 from ..limits import MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
@@ -32,7 +31,7 @@ from ..simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gai
 from ..study.build import ControlSetup, build_simulation, design_gain
 from ..vehicle import MSRubberDevice, hinf_plant_matrices
 from ..vehicle.actuator import FieldActuator
-from ..vehicle.model import BUILTIN_VEHICLES, VehicleModel, inline_device_files, load_vehicle
+from ..vehicle.model import VehicleModel, load_vehicle, vehicle_job_value
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
 from .tuning import check_constants, strategy_setup
@@ -175,10 +174,7 @@ class MonteCarloConfig:
             raise InputError("vehicle: pass a name, a vehicle file's path or its mapping (a job is stored as JSON)")
         if not isinstance(self.vehicle, (str, dict)):
             raise InputError(f"vehicle = {self.vehicle!r}: expected quarter, half, full, a file or a mapping")
-        if isinstance(self.vehicle, str) and self.vehicle not in BUILTIN_VEHICLES:
-            data = read_json(self.vehicle, "vehicle file", ParameterError)
-            data = inline_device_files(data, Path(self.vehicle).parent, str(self.vehicle))
-            object.__setattr__(self, "vehicle", data)
+        object.__setattr__(self, "vehicle", vehicle_job_value(self.vehicle))
         model = load_vehicle(self.vehicle)
         if (int(self.layers), float(self.parallel_stiffness)) != (10, 2100.0):
             raise InputError("layers and parallel_stiffness set the paper's quarter-car device; a vehicle's "

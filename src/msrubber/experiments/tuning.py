@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, ensure_dir, read_json
+from .._io import atomic_write_text, ensure_dir
 from ..control.strategies import ALL_STRATEGIES, GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C
-from ..exceptions import InputError, ParameterError
+from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
@@ -41,7 +41,7 @@ from ..study.build import ControlSetup, build_simulation, design_gain, lqr_gain_
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
 from ..vehicle.device import WANG2021_DEVICE
-from ..vehicle.model import load_vehicle
+from ..vehicle.model import load_vehicle, vehicle_job_value
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
 from scipy.optimize import differential_evolution
@@ -193,8 +193,7 @@ class EvaluationSetup:
         if self.params is None:
             object.__setattr__(self, "params", {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
                                                 if k not in ("source", "calibration")})
-        if isinstance(self.vehicle, str) and self.vehicle not in ("quarter", "half", "full"):
-            object.__setattr__(self, "vehicle", read_json(self.vehicle, "vehicle file", ParameterError))
+        object.__setattr__(self, "vehicle", vehicle_job_value(self.vehicle))
 
     @property
     def quarter(self) -> bool:

@@ -35,7 +35,7 @@ from ..identification import IdentifiabilityWarning
 from ..identification.records import read_record_csv
 from ..identification.rig_fit import Frame, fit_records
 from ..mrdamper.parameters import BoucWenParameters
-from ..vehicle.model import BUILTIN_VEHICLES, builtin_vehicle_spec, inline_device_files, with_devices
+from ..vehicle.model import BUILTIN_VEHICLES, builtin_vehicle_spec, vehicle_job_value, with_devices
 from .build import ControlSetup, GainChoice, build_road, design_gain, lqr_gain_for, resolve_parameters, run_strategies
 from .spec import RoadSpec, Study, load_study
 
@@ -291,12 +291,7 @@ def _material_stage(study: Study, cache: _Cache, say, vehicle="quarter") -> tupl
 def _vehicle_spec(study: Study):
     """The vehicle as a job value: a built-in name, or the file's mapping with its MR dampers' parameter
     files inline (hashed by content)."""
-    if study.vehicle in BUILTIN_VEHICLES:
-        return study.vehicle
-    from ..exceptions import ParameterError
-
-    return inline_device_files(read_json(study.vehicle, "vehicle file", ParameterError),
-                               Path(study.vehicle).parent, str(study.vehicle))
+    return vehicle_job_value(study.vehicle)
 
 
 def _hinf_stage(study: Study, vehicle, cache: _Cache, say) -> tuple[dict | None, StageRecord]:

@@ -41,7 +41,7 @@ from .quarter_car import WANG2021_QUARTER_CAR
 
 __all__ = ["VehicleModel", "quarter_vehicle", "half_vehicle", "full_vehicle", "vehicle_from_dict", "load_vehicle",
            "builtin_vehicle", "BUILTIN_VEHICLES", "GRAVITY", "CHRONO_GENERIC_CHASSIS", "load_device",
-           "inline_device_files", "builtin_vehicle_spec", "spencer_damper", "with_devices"]
+           "inline_device_files", "builtin_vehicle_spec", "spencer_damper", "with_devices", "vehicle_job_value"]
 
 GRAVITY = 9.80665
 _DEVICE_KEYS = ("layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")
@@ -393,6 +393,16 @@ def load_vehicle(spec) -> VehicleModel:
         return builtin_vehicle(spec)
     data = read_json(spec, "vehicle file", ParameterError)
     return vehicle_from_dict(inline_device_files(data, Path(spec).parent, str(spec)), origin=str(spec))
+
+
+def vehicle_job_value(spec):
+    """A vehicle as a job's value (JSON, hashed by content): a built-in name stays a name; a vehicle file
+    becomes its mapping with its MR dampers' parameter files inline; a mapping is returned as it is."""
+    if isinstance(spec, str) and spec in BUILTIN_VEHICLES:
+        return spec
+    if isinstance(spec, (str, Path)):
+        return inline_device_files(read_json(spec, "vehicle file", ParameterError), Path(spec).parent, str(spec))
+    return spec
 
 
 def inline_device_files(data, base, origin: str = "vehicle", _where: str = "") -> object:
