@@ -21,7 +21,8 @@ import time
 
 
 def main(quick: bool) -> None:
-    from msrubber.experiments.tuning import EvaluationSetup, evaluate, explore, tune
+    from msrubber.experiments.explore import explore
+    from msrubber.experiments.tuning import EvaluationSetup, evaluate, tune
 
     setup = EvaluationSetup(realizations=20, duration=5.0, seed=0)
     n_eval = 60 if quick else 200

@@ -10,7 +10,8 @@ keep the example short; ``msrubber explore`` runs larger ones.
 
 import matplotlib.pyplot as plt
 
-from msrubber.experiments.tuning import EvaluationSetup, explore
+from msrubber.experiments.explore import explore
+from msrubber.experiments.tuning import EvaluationSetup
 
 res = explore(("passive-on", "skyhook-continuous", "active"), ("weighted_body_acceleration", "dynamic_tire_load"),
               setup=EvaluationSetup(realizations=3, duration=3.0, seed=0), population=8, generations=3)

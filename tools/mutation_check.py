@@ -218,7 +218,7 @@ MUTATIONS = [
     Mutation("tuning-constraint-sign", "experiments/tuning.py", "max(0.0, float(np.mean(r[m])) - b)",
              "max(0.0, b - float(np.mean(r[m])))",
              (U + "test_tuning.py::test_tuning_finds_the_exact_optimum_damping_of_a_linear_quarter_car",)),
-    Mutation("front-dominance", "experiments/tuning.py", "np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)",
+    Mutation("front-dominance", "experiments/explore.py", "np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)",
              "np.all(F <= F[i], axis=1) & np.any(F <= F[i], axis=1)", (U + "test_tuning.py::test_non_dominated",)),
     # --- #32: the vehicle model and its design plant
     Mutation("vehicle-rear-track", "vehicle/model.py", '"rear_left": (-b, tr / 2), "rear_right": (-b, -tr / 2)',
@@ -348,7 +348,7 @@ MUTATIONS = [
     Mutation("infeasible-ranked-by-objective", "experiments/tuning.py",
              "score = obj if viol == 0.0 else self.big * (1.0 + viol)", "score = obj if viol == 0.0 else obj * (1.0 + viol)",
              (U + "test_tuning.py::test_infeasible_candidates_rank_below_every_feasible_one",)),
-    Mutation("hypervolume-scale-min", "experiments/tuning.py",
+    Mutation("hypervolume-scale-min", "experiments/explore.py",
              "scale = np.where(allF.max(axis=0) > 0, allF.max(axis=0), 1.0)",
              "scale = np.where(allF.min(axis=0) > 0, allF.min(axis=0), 1.0)",
              (U + "test_tuning.py::test_front_points_are_non_dominated_within_their_strategy",)),

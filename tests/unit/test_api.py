@@ -5,7 +5,8 @@ import pytest
 
 from msrubber.control.hinf import HinfDesign
 from msrubber.experiments.montecarlo import MonteCarloResult, SweepResult
-from msrubber.experiments.tuning import ExploreResult, TuneResult
+from msrubber.experiments.explore import ExploreResult
+from msrubber.experiments.tuning import TuneResult
 from msrubber.identification.fit import FitResult
 from msrubber.inverse.validation import InverseCheck
 from msrubber.simulation import SimulationResult

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy import linalg, optimize, signal
 
-from msrubber.experiments.tuning import (EvaluationSetup, Tunable, TUNABLE, evaluate, explore, minimise,
-                                         non_dominated, parse_constraint, tune)
+from msrubber.experiments.explore import explore, non_dominated
+from msrubber.experiments.tuning import EvaluationSetup, Tunable, TUNABLE, evaluate, minimise, parse_constraint, tune
 from msrubber.exceptions import InputError
 
 MS, MT, KS, KT = 504.5, 62.0, 10100.0, 252000.0  # the paper's quarter car (Sec. 3.2)

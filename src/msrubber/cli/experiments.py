@@ -234,7 +234,7 @@ def explore(strategies, objectives, design, population, generations, realization
     import os
 
     from ..control.strategies import ALL_STRATEGIES
-    from ..experiments.tuning import explore as run_explore
+    from ..experiments.explore import explore as run_explore
 
     names = tuple(ALL_STRATEGIES) if strategies.strip() == "all" else tuple(x.strip() for x in strategies.split(",") if x.strip())
     for n in names:

@@ -196,7 +196,8 @@ def _tuning(K, seed, force_mode, inverse_method):
 def _front(K, seed, force_mode, inverse_method):
     import os
 
-    from ..experiments.tuning import EvaluationSetup, explore
+    from ..experiments.explore import explore
+    from ..experiments.tuning import EvaluationSetup
 
     setup = EvaluationSetup(realizations=FRONT_SEARCH["realizations"], seed=seed, force_mode=force_mode,
                             inverse_method=inverse_method)
