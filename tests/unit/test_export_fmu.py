@@ -256,8 +256,9 @@ def test_the_fmu_sources_build_on_their_own(fmus, tmp_path):
     with zipfile.ZipFile(fmus["skyhook"]) as z:
         z.extractall(tmp_path / "fmu")
     src = tmp_path / "fmu" / "sources"
-    subprocess.run([CC, *C_FLAGS, "-shared", "-fPIC", *(str(p) for p in sorted(src.glob("*.c"))), "-o",
-                    str(tmp_path / "m.so"), "-lm"], check=True, capture_output=True)
+    for extra in ((), ("-fsanitize=address,undefined",)):  # the FMI wrapper too, under the sanitizers
+        subprocess.run([CC, *C_FLAGS, *extra, "-shared", "-fPIC", *(str(p) for p in sorted(src.glob("*.c"))), "-o",
+                        str(tmp_path / "m.so"), "-lm"], check=True, capture_output=True)
 
 
 @pytest.mark.parametrize("args,needle", [
