@@ -29,7 +29,7 @@ import numpy as np
 from scipy import signal
 
 from ..exceptions import DataError, InputError
-from . import ISO8608_N0, iso8608_class
+from .profiles import ISO8608_N0, iso8608_class
 
 __all__ = ["ISO8608_BAND", "N0", "RoadClassification", "classify_profile"]
 
