@@ -20,9 +20,10 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..parameter_sets import wang2021
 
-__all__ = ["Law", "LawSpec", "LawConstants", "LAWS", "register_law", "unregister_law", "law", "law_names", "corner_law",
-           "paper_law_names", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
+__all__ = ["Law", "LawSpec", "LawConstants", "Tunable", "LAWS", "register_law", "unregister_law", "law", "law_names",
+           "corner_law", "paper_law_names", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
 
 #: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
 #: gain's body-velocity term, 2952 N s/m) and of the hybrid law's share [-]
@@ -65,6 +66,40 @@ class LawConstants:
 
 
 @dataclass(frozen=True)
+class Tunable:
+    """A free constant: ``name``, ``unit``, bounds ``[low, high]``, ``default``; searched on a log scale if
+    ``log``, over integers if ``integer``."""
+
+    name: str
+    unit: str
+    low: float
+    high: float
+    default: float
+    description: str = ""
+    log: bool = False
+    integer: bool = False
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "unit": self.unit, "low": self.low, "high": self.high, "default": self.default,
+                "log": self.log, "integer": self.integer, "description": self.description}
+
+    # the optimisers work on u = value or log10(value)
+    def lower(self) -> float:
+        return math.log10(self.low) if self.log else self.low
+
+    def upper(self) -> float:
+        return math.log10(self.high) if self.log else self.high
+
+    def to_value(self, u: float) -> float:
+        v = 10.0 ** u if self.log else float(u)
+        v = min(max(v, self.low), self.high)
+        return float(round(v)) if self.integer else v
+
+    def to_search(self, v: float) -> float:
+        return math.log10(v) if self.log else float(v)
+
+
+@dataclass(frozen=True)
 class LawSpec:
     """One control law.
 
@@ -92,6 +127,9 @@ class LawSpec:
         corner on :attr:`measure`.
     paper : bool
         One of the five strategies of Wang et al. (2021), Sec. 4.
+    tunables : callable, optional
+        ``tunables(B_lower, B_upper) -> tuple of Tunable``: the constants that ``msrubber tune`` and
+        ``explore`` search, with their bounds, for a field range [T] (none by default).
     """
 
     name: str
@@ -104,6 +142,7 @@ class LawSpec:
     whole_vehicle: bool = False
     full_state: bool = False
     paper: bool = False
+    tunables: Callable | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or self.name != self.name.strip().lower() or " " in self.name:
@@ -124,6 +163,12 @@ class LawSpec:
         if g.size != len(self.measure) or not np.all(np.isfinite(g)):
             raise ParameterError(f"law {self.name!r}: its gain {g.tolist()} must be {len(self.measure)} finite numbers")
         return g
+
+    def tunables_for(self, field_range_T) -> tuple:
+        """The law's :class:`Tunable` constants for a field range ``(B_lower, B_upper)`` [T]."""
+        if self.tunables is None:
+            return ()
+        return tuple(self.tunables(float(field_range_T[0]), float(field_range_T[1])))
 
     def field_of(self, constants: LawConstants) -> float:
         B = float(self.field(constants))
@@ -231,27 +276,47 @@ def _hybrid_gain(c: LawConstants):
     return (a * c.c_sky, -(1 - a) * c.c_ground)
 
 
+_C = "damping constant [N s/m] of the desired force"
+_WEIGHTS = (Tunable("alpha", "-", 0.1, 100.0, wang2021.HINF_ALPHA, "weight of the suspension deflection in z",
+                    log=True),
+            Tunable("beta", "-", 0.1, 100.0, wang2021.HINF_BETA, "weight of the tire deflection in z", log=True))
+_SKY = Tunable("c_sky", "N s/m", 0.0, 20000.0, SKYHOOK_C, "skyhook " + _C)
+_GROUND = Tunable("c_ground", "N s/m", 0.0, 20000.0, GROUNDHOOK_C, "groundhook " + _C)
+
+
+def _weights(lo, hi):
+    return _WEIGHTS
+
+
 _TD_BV = ("tire-deflection", "body-velocity")
 for _spec in (
     LawSpec("passive-on", Law.CONSTANT_FIELD, "the field held at the top of its range (or passive_field)",
-            field=_upper_or("passive_field"), constants=("passive_field",), paper=True),
+            field=_upper_or("passive_field"), constants=("passive_field",), paper=True,
+            tunables=lambda lo, hi: (Tunable("field_T", "T", lo, hi, hi, "the constant field of the passive mount"),)),
     LawSpec("passive-off", Law.CONSTANT_FIELD, "the field held at the bottom of its range (0 T in the paper)",
             field=lambda c: float(c.B_lower), paper=True),
     LawSpec("skyhook", Law.SKYHOOK_ON_OFF, "on-off skyhook, Eq. (31): the on field when dz_s/dt (z_s - z_t) > 0",
-            field=_upper_or("skyhook_field"), constants=("skyhook_field",), paper=True),
+            field=_upper_or("skyhook_field"), constants=("skyhook_field",), paper=True,
+            tunables=lambda lo, hi: (Tunable("field_on_T", "T", lo, hi, hi, "the 'on' field of the on-off skyhook"),)),
     LawSpec("hinf", Law.SEMI_ACTIVE_FORCE, "H-infinity static output feedback through the inverse model (Fig. 9)",
-            measure=_TD_BV, gain=_hinf_gain, paper=True),
+            measure=_TD_BV, gain=_hinf_gain, paper=True, tunables=_weights),
     LawSpec("active", Law.ACTIVE, "the ideal active suspension u = K y on the linearised rubber (Eq. 30)",
-            measure=_TD_BV, gain=_hinf_gain, whole_vehicle=True, paper=True),
+            measure=_TD_BV, gain=_hinf_gain, whole_vehicle=True, paper=True, tunables=_weights),
     LawSpec("skyhook-continuous", Law.SEMI_ACTIVE_FORCE, "continuous skyhook u = c_sky dz_s/dt",
-            measure=("body-velocity",), gain=lambda c: (c.c_sky,), constants=("c_sky",)),
+            measure=("body-velocity",), gain=lambda c: (c.c_sky,), constants=("c_sky",),
+            tunables=lambda lo, hi: (_SKY,)),
     LawSpec("groundhook", Law.SEMI_ACTIVE_FORCE, "groundhook u = -c_ground dz_t/dt",
-            measure=("wheel-velocity",), gain=lambda c: (-c.c_ground,), constants=("c_ground",)),
+            measure=("wheel-velocity",), gain=lambda c: (-c.c_ground,), constants=("c_ground",),
+            tunables=lambda lo, hi: (_GROUND,)),
     LawSpec("hybrid", Law.SEMI_ACTIVE_FORCE, "alpha times skyhook plus 1 - alpha times groundhook",
             measure=("body-velocity", "wheel-velocity"), gain=_hybrid_gain,
-            constants=("c_sky", "c_ground", "hybrid_alpha")),
+            constants=("c_sky", "c_ground", "hybrid_alpha"),
+            tunables=lambda lo, hi: (_SKY, _GROUND, Tunable("hybrid_alpha", "-", 0.0, 1.0, HYBRID_ALPHA,
+                                                            "share of the skyhook force"))),
     LawSpec("lqr", Law.SEMI_ACTIVE_FORCE, "LQR state feedback u = -K [q, q'] through the inverse model",
-            whole_vehicle=True, full_state=True),
+            whole_vehicle=True, full_state=True,
+            tunables=lambda lo, hi: _WEIGHTS + (Tunable("rho", "-", 0.01, 100.0, 1.0, "weight of the control force",
+                                                        log=True),)),
 ):
     LAWS[_spec.name] = _spec
 _BUILTIN = frozenset(LAWS)

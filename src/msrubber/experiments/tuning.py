@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write_text, ensure_dir
-from ..control.strategies import ALL_STRATEGIES, GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C
+from ..control.laws import LAWS, Tunable, law
+from ..control.strategies import ALL_STRATEGIES
 from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
 from ..materials import MSRubber, MSRubberParameters
@@ -51,71 +52,16 @@ __all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "
            "strategy_setup", "check_constants"]
 
 
-@dataclass(frozen=True)
-class Tunable:
-    """A free constant: ``name``, ``unit``, bounds ``[low, high]``, ``default``; searched on a log scale if
-    ``log``, over integers if ``integer``."""
-
-    name: str
-    unit: str
-    low: float
-    high: float
-    default: float
-    description: str = ""
-    log: bool = False
-    integer: bool = False
-
-    def to_dict(self) -> dict:
-        return {"name": self.name, "unit": self.unit, "low": self.low, "high": self.high, "default": self.default,
-                "log": self.log, "integer": self.integer, "description": self.description}
-
-    # the optimisers work on u = value or log10(value)
-    def lower(self) -> float:
-        return math.log10(self.low) if self.log else self.low
-
-    def upper(self) -> float:
-        return math.log10(self.high) if self.log else self.high
-
-    def to_value(self, u: float) -> float:
-        v = 10.0 ** u if self.log else float(u)
-        v = min(max(v, self.low), self.high)
-        return float(round(v)) if self.integer else v
-
-    def to_search(self, v: float) -> float:
-        return math.log10(v) if self.log else float(v)
-
-
-_C = "damping constant [N s/m] of the desired force"
-
-
 def tunables(strategy: str, field_range_T=wang2021.FIELD_RANGE_T) -> tuple[Tunable, ...]:
-    """The free constants of ``strategy`` for a device with the field range ``field_range_T`` [T].
+    """The free constants of ``strategy`` for a device with the field range ``field_range_T`` [T], from the
+    law table (:attr:`msrubber.control.laws.LawSpec.tunables`).
 
     ``passive-off`` has none (it is the device at its lowest field). The H-infinity weights of ``hinf``
     and ``active`` redesign the gain for every candidate (:data:`msrubber.study.build.QUICK_DESIGN`).
     """
-    lo, hi = float(field_range_T[0]), float(field_range_T[1])
-    weights = (Tunable("alpha", "-", 0.1, 100.0, wang2021.HINF_ALPHA, "weight of the suspension deflection in z",
-                       log=True),
-               Tunable("beta", "-", 0.1, 100.0, wang2021.HINF_BETA, "weight of the tire deflection in z", log=True))
-    table = {
-        "passive-on": (Tunable("field_T", "T", lo, hi, hi, "the constant field of the passive mount"),),
-        "passive-off": (),
-        "skyhook": (Tunable("field_on_T", "T", lo, hi, hi, "the 'on' field of the on-off skyhook"),),
-        "skyhook-continuous": (Tunable("c_sky", "N s/m", 0.0, 20000.0, SKYHOOK_C, "skyhook " + _C),),
-        "groundhook": (Tunable("c_ground", "N s/m", 0.0, 20000.0, GROUNDHOOK_C, "groundhook " + _C),),
-        "hybrid": (Tunable("c_sky", "N s/m", 0.0, 20000.0, SKYHOOK_C, "skyhook " + _C),
-                   Tunable("c_ground", "N s/m", 0.0, 20000.0, GROUNDHOOK_C, "groundhook " + _C),
-                   Tunable("hybrid_alpha", "-", 0.0, 1.0, HYBRID_ALPHA, "share of the skyhook force")),
-        "hinf": weights,
-        "active": weights,
-        "lqr": weights + (Tunable("rho", "-", 0.01, 100.0, 1.0, "weight of the control force", log=True),),
-    }
-    if strategy not in table:
-        if strategy in ALL_STRATEGIES:  # a law registered in the table, without tunable constants here
-            return ()
+    if strategy not in LAWS:
         raise InputError(f"unknown strategy {strategy!r}; choose from {', '.join(ALL_STRATEGIES)}")
-    return table[strategy]
+    return law(strategy).tunables_for(field_range_T)
 
 
 #: the free constants of every strategy for the paper's field range [0, 0.83] T
