@@ -243,11 +243,11 @@ MUTATIONS = [
     # --- the MR damper as a vehicle device (#28 part 3): its rate, preload, tangent, inverse and start
     Mutation("damper-rate-without-previous-rate", "simulation/engine.py", "return 2.0 / dt * (d - cur[i, 0]) - cur[i, 1]",
              "return 2.0 / dt * (d - cur[i, 0])", (U + "test_vehicle_devices.py",)),
-    Mutation("damper-preload-kept", "simulation/engine.py", "return F - dpar[i, 8], (F_h - F) / h",
+    Mutation("damper-preload-kept", "simulation/engine.py", "return F - dpar[i, _F0], (F_h - F) / h",
              "return F, (F_h - F) / h", (U + "test_vehicle_devices.py",)),
     Mutation("damper-tangent-without-rate", "simulation/engine.py", "d + h, rate + 2.0 / dt * h,", "d + h, rate,",
              (U + "test_vehicle_devices.py",)),
-    Mutation("damper-inverse-without-preload", "simulation/engine.py", "F_des + dpar[i, 8],", "F_des,",
+    Mutation("damper-inverse-without-preload", "simulation/engine.py", "F_des + dpar[i, _F0],", "F_des,",
              (U + "test_vehicle_devices.py",)),
     Mutation("damper-start-internal-displacement", "simulation/engine.py", "            cur[i, 3] = d0",
              "            cur[i, 3] = 0.0", (U + "test_vehicle_devices.py",)),

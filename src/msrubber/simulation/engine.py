@@ -46,7 +46,8 @@ from ..integrators.newmark import newmark_update
 from ..integrators.newton import safeguarded_step
 from ..inverse.kernels import PATH_ROWS, field_table, solve_into
 from ..materials.kernels import field_dependent, maxwell_coefficients, step_params_into
-from ..mrdamper.kernels import N_PARAMS as _N_BW, required_current, step_into as bouc_wen_step_into
+from ..mrdamper.kernels import N_PARAMS as _N_BW, PARAM_NAMES as _BW_NAMES, required_current
+from ..mrdamper.kernels import step_into as bouc_wen_step_into
 from ..control.laws import Law
 from ..vehicle.device import DeviceKind
 from .metrics import N_CORNER, N_METRICS, run_metrics
@@ -65,6 +66,7 @@ _MR_DAMPER = int(DeviceKind.MR_DAMPER)
 #: an MS-rubber device's row is unused (the material ``p`` and the field range are shared)
 DEVICE_ROW = ("bouc_wen", "substeps", "command_lower", "command_upper")
 _NSUB, _U_LO, _U_HI = _N_BW, _N_BW + 1, _N_BW + 2
+_F0 = _BW_NAMES.index("f0")  # the preload, left out of the force on the body
 N_DEVICE_PARAMS = _N_BW + 3
 #: the entries of an MR damper's state row (the first four of the device's row of the state arrays)
 MR_DAMPER_STATE = 4
@@ -218,7 +220,7 @@ def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, 
         F, _ = bouc_wen_step_into(cur[i], d, rate, fp[i, 3], dt, nsub, dpar[i, :_N_BW], trial[i])
         h = 1e-9 + 1e-7 * abs(d)
         F_h, _ = bouc_wen_step_into(cur[i], d + h, rate + 2.0 / dt * h, fp[i, 3], dt, nsub, dpar[i, :_N_BW], probe[i])
-        return F - dpar[i, 8], (F_h - F) / h
+        return F - dpar[i, _F0], (F_h - F) / h
     stress, tan = step_params_into(cur[i], d * sd[i], fp[i, 0], fp[i, 1], fp[i, 2], decay, gain, trial[i])
     F = Af[i] * stress
     dF = Af[i] * tan * sd[i]
@@ -282,7 +284,7 @@ def _inverse_command(i, F_des, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p,
     by Eqs. (12)-(18), or an MR damper's current or voltage
     (:func:`msrubber.mrdamper.kernels.required_current`, its trial states in ``probe[i]``)."""
     if kinds[i] == _MR_DAMPER:
-        c, _, _, _ = required_current(cur[i], delta[i], _damper_rate(cur, i, delta[i], dt), F_des + dpar[i, 8],
+        c, _, _, _ = required_current(cur[i], delta[i], _damper_rate(cur, i, delta[i], dt), F_des + dpar[i, _F0],
                                       dpar[i, _U_LO], dpar[i, _U_HI], inv_tol, inv_grid, B_prev[i], dt,
                                       int(dpar[i, _NSUB]), dpar[i, :_N_BW], probe[i])
         return c
