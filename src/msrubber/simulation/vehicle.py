@@ -28,16 +28,15 @@ from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import RoadProfile
 from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
 from ..vehicle.comfort import _wk_design
-from ..vehicle.device import EQ30_MODULUS
+from ..vehicle.device import EQ30_MODULUS, DeviceKind
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_hinf_plant
-from ..vehicle.device import DeviceKind
 from .engine import MR_DAMPER_STATE, N_DEVICE_PARAMS, KernelRun, KernelStatus, run_and_measure, run_vehicle
 from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict, run_metrics
 from .options import IntegratorOptions
 
 __all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "device_arrays", "start_position",
-           "road_inputs",
-           "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain", "track_width"]
+           "road_inputs", "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain",
+           "track_width"]
 
 
 def vehicle_lqr_gain(model: VehicleModel, r_floor: float = 1e-3, alpha: float = 4.0, beta: float = 10.0,
