@@ -121,8 +121,9 @@ def export_c(params, out_dir, dt, maxwell_update, tau_b, slew_rate, device_file,
         _emit_json(lib.to_dict())
         return
     click.echo(f"wrote {', '.join(Path(f).name for f in lib.files)} in {lib.folder}")
-    click.echo(f"state {lib.state_bytes} bytes (the mount with its controller "
-               f"{lib.mount_state_bytes if lib.mount_state_bytes is not None else '-'}); code {lib.code_bytes if lib.code_bytes is not None else '-'} bytes"
+    mount = lib.mount_state_bytes if lib.mount_state_bytes is not None else "-"
+    code = lib.code_bytes if lib.code_bytes is not None else "-"
+    click.echo(f"state {lib.state_bytes} bytes (the mount with its controller {mount}); code {code} bytes"
                f"{' (' + lib.compiler + ')' if lib.compiler else ''}; worst case per step "
                f"{lib.worst_evaluations} material evaluations, about {lib.worst_operations} floating-point operations "
                f"({lib.method} inverse, {lib.n_grid}-point grid)")
