@@ -475,7 +475,7 @@ MUTATIONS = [
              "                              + mt->acceleration_prev;", (FM,)),
     Mutation("fmu-device-strain", "data/c/msrubber_fmi2.c",
              "d->strain_per_deflection = 1.0 / (per_stack * s->real[MSR_VR_LAYER_THICKNESS]);",
-             "d->strain_per_deflection = 1.0 / (s->integer[MSR_VR_LAYERS] * s->real[MSR_VR_LAYER_THICKNESS]);", (FM,)),
+             "d->strain_per_deflection = 1.0 / ((per_stack + 1) * s->real[MSR_VR_LAYER_THICKNESS]);", (FM,)),
     Mutation("mount-path-predictor", "simulation/mount.py", "pred += 0.5 * dt * dt * acc", "pred += dt * dt * acc",
              (FM,)),
     Mutation("corner-law-gain-slot", "control/laws.py", "gain[SENSORS.index(s)] = v", "gain[SENSORS.index(s) - 1] = v",

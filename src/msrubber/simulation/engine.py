@@ -205,7 +205,7 @@ def _damper_rate(cur, i, d, dt):
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, kinds, dpar, dt):
+def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, kinds, dpar, dt, dampers):
     """Force [N] and tangent [N/m] of device i at deflection ``d`` [m]; its trial state into ``trial[i]``.
 
     An MS-rubber device: ``fp[i, :3]`` holds Eqs. (8)-(10) at the device's field of the step.
@@ -213,8 +213,9 @@ def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, 
     [m], the paper's choice), the probe's state into ``probe[i]``. An MR damper (``kinds[i]``): the
     Bouc-Wen step at the command ``fp[i, 3]`` to ``d`` and its Newmark rate, without the preload ``f0``;
     its tangent is always that forward difference (the rate moves with the deflection, ``2/dt`` per m).
+    ``dampers`` (a constant of the step loop): whether any device is a damper; False removes the branch.
     """
-    if kinds[i] == _MR_DAMPER:
+    if dampers and kinds[i] == _MR_DAMPER:
         rate = _damper_rate(cur, i, d, dt)
         nsub = int(dpar[i, _NSUB])
         F, _ = bouc_wen_step_into(cur[i], d, rate, fp[i, 3], dt, nsub, dpar[i, :_N_BW], trial[i])
@@ -232,11 +233,11 @@ def _device_force(cur, trial, probe, i, d, fp, sd, Af, decay, gain, fd_tangent, 
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent, kinds, dpar, dt, m):
+def _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain, F, dF, fd_tangent, kinds, dpar, dt, dampers, m):
     """:func:`_device_force` of every device, into ``F`` and ``dF``."""
     for i in range(m):
         F[i], dF[i] = _device_force(cur, trial, probe, i, delta[i], fp, sd, Af, decay, gain, fd_tangent, kinds, dpar,
-                                    dt)
+                                    dt, dampers)
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
@@ -252,7 +253,7 @@ def _sensors(k, zg, Cq, Cv, Cz, Q, V, y, n, nt):
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _law_command(k, i, code, Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, Fd, delta, kinds, dpar, n):
+def _law_command(k, i, code, Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, Fd, delta, kinds, dpar, dampers, n):
     """Device i's law for step k (held over the step, Fig. 9): ``(command, True)`` for a constant field or
     the on-off skyhook on the corner's body velocity and deflection (off: the bottom of the device's
     range); ``(desired force [N], False)`` for a desired-force law (also into ``Fd``), which the inverse
@@ -267,7 +268,7 @@ def _law_command(k, i, code, Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, F
             dl += L[i, d] * Q[k - 1, d]
         if vb * dl > 0.0:
             return Bon[i], True
-        return (dpar[i, _U_LO] if kinds[i] == _MR_DAMPER else B_lo), True
+        return (dpar[i, _U_LO] if dampers and kinds[i] == _MR_DAMPER else B_lo), True
     u = 0.0
     for s in range(G.shape[1]):
         u += G[i, s] * y[s]
@@ -278,12 +279,12 @@ def _law_command(k, i, code, Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, F
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
 def _inverse_command(i, F_des, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p, decay, gain_m, inv_method, inv_tol,
-                     inv_grid, table, inv_work, kinds, dpar, dt):
+                     inv_grid, table, inv_work, kinds, dpar, dt, dampers):
     """The command of device i that gives the desired force ``F_des`` [N] at its predicted deflection,
     started from its previous command ``B_prev[i]`` (-1 before the first step): an MS rubber's field [T]
     by Eqs. (12)-(18), or an MR damper's current or voltage
     (:func:`msrubber.mrdamper.kernels.required_current`, its trial states in ``probe[i]``)."""
-    if kinds[i] == _MR_DAMPER:
+    if dampers and kinds[i] == _MR_DAMPER:
         c, _, _, _ = required_current(cur[i], delta[i], _damper_rate(cur, i, delta[i], dt), F_des + dpar[i, _F0],
                                       dpar[i, _U_LO], dpar[i, _U_HI], inv_tol, inv_grid, B_prev[i], dt,
                                       int(dpar[i, _NSUB]), dpar[i, :_N_BW], probe[i])
@@ -294,15 +295,15 @@ def _inverse_command(i, F_des, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p,
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, S, Sinv, d0, delta0,
-                newton_tol, newton_max):
+def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, dampers, S, Sinv, d0,
+                delta0, newton_tol, newton_max):
     """One device: Newton on the scalar ``g(delta) = delta - d0 + S F(delta)``, increasing in delta
     (``1 + S dF > 0`` on every branch), with a bracket and bisection outside it. Returns ``(converged,
     iterations, residual [N], delta, F)``."""
     lo = -math.inf
     hi = math.inf
     delta = delta0
-    F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt)
+    F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, dampers)
     res = math.inf
     for it in range(newton_max + 1):
         g = delta - d0 + S[0, 0] * F
@@ -315,18 +316,19 @@ def _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds,
         J00 = S[0, 0] * dF + 1.0
         cand = delta + (-g / J00) if J00 != 0.0 else math.nan
         delta, lo, hi = safeguarded_step(delta, r, cand, delta - r * S[0, 0], lo, hi)
-        F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt)
+        F, dF = _device_force(cur, trial, probe, 0, delta, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt,
+                              dampers)
     return False, newton_max, res, delta, F
 
 
 @njit(cache=True, nogil=True, borrowed=True, inline="always", error_model="numpy")
-def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, S, Sinv, d0, delta, F,
-                 dF, dnew, Fn, dFn, g, step, J, work, newton_tol, newton_max, m):
+def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar, dt, dampers, S, Sinv, d0, delta,
+                 F, dF, dnew, Fn, dFn, g, step, J, work, newton_tol, newton_max, m):
     """Several devices: damped Newton on ``g(delta) = delta - d0 + S F(delta)``, the step halved until
     the force residual ``S^-1 g`` falls. ``delta`` and ``F`` hold the result. Returns ``(converged,
     iterations, residual [N])``."""
     res = math.inf
-    _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, kinds, dpar, dt, m)
+    _device_forces(cur, trial, probe, delta, fp, sd, Af, decay, gain_m, F, dF, fd_tangent, kinds, dpar, dt, dampers, m)
     for it in range(newton_max + 1):
         for i in range(m):
             acc = delta[i] - d0[i]
@@ -354,7 +356,8 @@ def _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds
         for _ls in range(30):
             for i in range(m):
                 dnew[i] = delta[i] + t * step[i]
-            _device_forces(cur, trial, probe, dnew, fp, sd, Af, decay, gain_m, Fn, dFn, fd_tangent, kinds, dpar, dt, m)
+            _device_forces(cur, trial, probe, dnew, fp, sd, Af, decay, gain_m, Fn, dFn, fd_tangent, kinds, dpar, dt,
+                           dampers, m)
             rn = 0.0
             for i in range(m):
                 acc = 0.0
@@ -383,10 +386,11 @@ _VECTORS = ("rhs", "w", "q_pred", "d0", "delta", "delta_new", "F", "dF", "F_new"
 (_RHS, _W, _QPRED, _D0, _DELTA, _DNEW, _F, _DF, _FN, _DFN, _G, _STEP, _Y, _ASTART, _SRHS) = range(len(_VECTORS))
 
 
-def _make_steps(N: int, M: int, NT: int):
-    """The step loop, for N degrees of freedom, M devices and NT tires (-1: read from the arrays). The
-    sizes are closure constants, so numba compiles (and caches) one loop per size with constant trip
-    counts; the source is one."""
+def _make_steps(N: int, M: int, NT: int, DAMPERS: bool):
+    """The step loop, for N degrees of freedom, M devices and NT tires (-1: read from the arrays), with MR
+    dampers among the devices or not (``DAMPERS``). The sizes and the flag are closure constants, so numba
+    compiles (and caches) one loop per size with constant trip counts, and the MS-rubber-only loops carry no
+    damper branch; the source is one."""
 
     @njit(cache=True, nogil=True, borrowed=True, error_model="numpy")
     def steps(zg, dt, M_, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin,
@@ -420,15 +424,15 @@ def _make_steps(N: int, M: int, NT: int):
                 _sensors(k, zg, Cq, Cv, Cz, Q, V, y, n, nt)
             for i in range(m):
                 B, held = _law_command(k, i, codes[i], Bconst, Bon, B_lo, klin, mode, G, L, Bd, Q, V, y, Fd, delta,
-                                       kinds, dpar, n)
+                                       kinds, dpar, DAMPERS, n)
                 if not held:
                     B = _inverse_command(i, B, delta, cur, probe, sd, Af, B_lo, B_hi, B_prev, p, decay, gain_m,
-                                         inv_method, inv_tol, inv_grid, table, inv_work, kinds, dpar, dt)
+                                         inv_method, inv_tol, inv_grid, table, inv_work, kinds, dpar, dt, DAMPERS)
                 B = _actuate(B, B_act[i], lag, slew, dt)
                 B_act[i] = B
                 B_prev[i] = B
                 if B != fp[i, 3]:
-                    if kinds[i] != _MR_DAMPER:
+                    if not (DAMPERS and kinds[i] == _MR_DAMPER):
                         fp[i, 0], fp[i, 1], fp[i, 2] = field_dependent(p, B)
                     fp[i, 3] = B
                 Bs[k, i] = B
@@ -437,12 +441,12 @@ def _make_steps(N: int, M: int, NT: int):
             _matvec_into(L, w, d0, m, n)
             if m == 1:
                 converged, it, res, delta[0], F[0] = _newton_one(cur, trial, probe, fp, sd, Af, decay, gain_m,
-                                                                 fd_tangent, kinds, dpar, dt, S, Sinv, d0[0], delta[0],
-                                                                 newton_tol, newton_max)
+                                                                 fd_tangent, kinds, dpar, dt, DAMPERS, S, Sinv, d0[0],
+                                                                 delta[0], newton_tol, newton_max)
             else:
                 converged, it, res = _newton_many(cur, trial, probe, fp, sd, Af, decay, gain_m, fd_tangent, kinds, dpar,
-                                                  dt, S, Sinv, d0, delta, F, dF, dnew, Fn, dFn, g, step, J, work,
-                                                  newton_tol, newton_max, m)
+                                                  dt, DAMPERS, S, Sinv, d0, delta, F, dF, dnew, Fn, dFn, g, step, J,
+                                                  work, newton_tol, newton_max, m)
             if not converged:
                 return 1, k, res
             iters[k] = it
@@ -461,12 +465,14 @@ def _make_steps(N: int, M: int, NT: int):
     return steps
 
 
-#: (degrees of freedom, devices, tires) with a loop of their own: the quarter, half and full car
+#: (degrees of freedom, devices, tires) with a loop of their own: the quarter, half and full car with MS-rubber
+#: devices (a car with an MR damper runs the general loop)
 SPECIALISED_SIZES = ((2, 1, 1), (4, 2, 2), (7, 4, 4))
-_STEPS_QUARTER = _make_steps(2, 1, 1)
-_STEPS_HALF = _make_steps(4, 2, 2)
-_STEPS_FULL = _make_steps(7, 4, 4)
-_STEPS_ANY = _make_steps(-1, -1, -1)
+_STEPS_QUARTER = _make_steps(2, 1, 1, False)
+_STEPS_HALF = _make_steps(4, 2, 2, False)
+_STEPS_FULL = _make_steps(7, 4, 4, False)
+#: any size, and every car with an MR damper
+_STEPS_ANY = _make_steps(-1, -1, -1, True)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -542,17 +548,21 @@ def run_vehicle(zg, dt, M, C, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, codes, 
     GCq = G @ Cq
     GCv = G @ Cv
     GCz = G @ Cz
-    if n == 2 and m == 1 and nt == 1:
+    dampers = False
+    for i in range(m):
+        if kinds[i] == _MR_DAMPER:
+            dampers = True
+    if n == 2 and m == 1 and nt == 1 and not dampers:
         status, fail_k, fail_res = _STEPS_QUARTER(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
             tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
             B_act, B_prev, vec, J, work, fp)
-    elif n == 4 and m == 2 and nt == 2:
+    elif n == 4 and m == 2 and nt == 2 and not dampers:
         status, fail_k, fail_res = _STEPS_HALF(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
             tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,
             B_act, B_prev, vec, J, work, fp)
-    elif n == 7 and m == 4 and nt == 4:
+    elif n == 7 and m == 4 and nt == 4 and not dampers:
         status, fail_k, fail_res = _STEPS_FULL(zg, dt, M, C, K, L, Bd, T, kt, Af, sd, Ainv, AiLT, S, Sinv, Minv, codes, Bconst, Bon, B_lo, B_hi, klin, mode, Cq, Cv,
             Cz, G, GCq, GCv, GCz, p, decay, gain_m, inv_method, inv_tol, inv_grid, table, inv_work, newton_tol, newton_max,
             tau_B, slew, fd_tangent, paper_start, any_force, kinds, dpar, Q, V, A, Bs, Fr, Fd, iters, cur, trial, probe,

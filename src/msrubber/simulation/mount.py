@@ -101,10 +101,10 @@ def mount_path(deflection, rate, y, dt, code, B_const, B_on, klin, mode, G, p, G
         delta[0] = pred
         yk = y[k - 1, :ysz].copy()
         B, held = _law_command(k, 0, code, Bconst, Bon, B_lo, kl, mode, G, L, Bd, Q, V, yk, desired, delta, kinds,
-                               dpar, 2)
+                               dpar, False, 2)
         if not held:
             B = _inverse_command(0, B, delta, cur, probe, sdv, Afv, B_lo, B_hi, B_prev, p, decay, gain_m, inv_method,
-                                 inv_tol, inv_grid, table, inv_work, kinds, dpar, dt)
+                                 inv_tol, inv_grid, table, inv_work, kinds, dpar, dt, False)
         B = _actuate(B, B_act, lag, slew, dt)
         B_act = B
         B_prev[0] = B
