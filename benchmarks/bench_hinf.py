@@ -12,9 +12,13 @@ lower bound where the plant is regular, and the published value where one is kno
 * HE4 22.84 (HIFOO) and 22.8 (hinfstruct), and AC4 0.93547 (a global search over its two gains), as
   quoted in the issue that set the targets.
 
-Targets (the H-infinity issue): within 0.5 % of the published value, at most 10 s for plants with at
-most 10 states and 60 s at 40 states. The timings are medians over the seeds; the machine is noisy,
-so read the ratios and the evaluation counts first.
+Targets (the H-infinity issues): within 0.5 % of the published value, at most 10 s for plants with at
+most 10 states and 60 s at 40 states, and with several seeds (``--seeds 0,1,2,3,4``) every seed within
+0.5 % of the best over the seeds (or within 1e-6 absolute where the best is below 1e-4). Per plant it
+prints the best and the worst value over the seeds, their spread, whether it is within that target, and
+the median and largest time; at the end, the counts. A plant that is refused prints the reason (a PBH
+proof, or the root-locus bound of a one-entry gain). The timings are medians over the seeds; the
+machine is noisy, so read the ratios and the evaluation counts first.
 """
 
 from __future__ import annotations
@@ -55,8 +59,10 @@ def main() -> None:
     names = sorted(plants) if args.all else (args.names or DEFAULT)
     seeds = [int(s) for s in args.seeds.split(",")]
     warnings.simplefilter("ignore")
-    print(f"{'plant':8s} {'nx':>3s} {'gamma':>12s} {'time_s':>7s} {'evals':>6s} {'LMI-only':>12s} {'ratio':>6s} "
-          f"{'t_LMI':>6s} {'full':>10s} {'published':>10s} {'gap%':>6s}")
+    print(f"{'plant':8s} {'nx':>3s} {'gamma':>12s} {'worst':>12s} {'spread%':>8s} {'seeds':>5s} {'time_s':>7s} "
+          f"{'t_max':>6s} {'evals':>6s} {'LMI-only':>12s} {'ratio':>6s} {'t_LMI':>6s} {'full':>10s} {'published':>10s} "
+          f"{'gap%':>6s}")
+    counts = {"designed": 0, "robust": 0, "refused": 0, "slow": 0, "small": 0}
     for name in names:
         plant = LTIPlant.from_dict(plants[name], name=name)
         nx = plant.dims["nx"]
@@ -68,15 +74,24 @@ def main() -> None:
             try:
                 d = synthesize_sof_hinf(plant, seed=seed, max_iter=args.max_iter, workers=args.workers)
             except Exception as exc:  # noqa: BLE001 - report and go on to the next plant
-                print(f"{name:8s} {nx:3d} failed: {type(exc).__name__}: {exc}")
+                print(f"{name:8s} {nx:3d} refused: {type(exc).__name__}: {exc}", flush=True)
+                counts["refused"] += 1
                 break
             runs.append((d, time.perf_counter() - t))
         if not runs:
             continue
         gamma = min(d.gamma for d, _ in runs)
         worst = max(d.gamma for d, _ in runs)
+        robust = worst <= gamma * 1.005 or (gamma < 1e-4 and worst - gamma <= 1e-6)
+        spread = 100 * (worst / gamma - 1) if gamma > 0 else 0.0
         t_med = statistics.median(t for _, t in runs)
+        t_max = max(t for _, t in runs)
         evals = statistics.median(d.evaluations for d, _ in runs)
+        counts["designed"] += 1
+        counts["robust"] += robust
+        if nx <= 10:
+            counts["small"] += 1
+            counts["slow"] += t_med > 10.0
         base, t_base = float("nan"), float("nan")
         if not args.no_baseline and nx <= LMI_AUTO_MAX_STATES:  # beyond, 100 iterations take up to an hour
             t = time.perf_counter()
@@ -88,14 +103,20 @@ def main() -> None:
         pub = PUBLISHED.get(name)
         gap = "" if pub is None else f"{100 * (worst / pub - 1):+6.2f}"
         full = runs[0][0].full_order_gamma
-        print(f"{name:8s} {nx:3d} {gamma:12.6g} {t_med:7.1f} {evals:6.0f} {base:12.6g} {base / gamma:6.2f} {t_base:6.1f} "
-              f"{'' if full is None else f'{full:.5g}':>10s} {'' if pub is None else f'{pub:.5g}':>10s} {gap:>6s}"
-              + ("" if worst <= gamma * (1 + 1e-6) else f"  (seeds differ: worst {worst:.6g})"), flush=True)
+        print(f"{name:8s} {nx:3d} {gamma:12.6g} {worst:12.6g} {spread:8.2f} {'ok' if robust else 'WIDE':>5s} {t_med:7.1f} "
+              f"{t_max:6.1f} {evals:6.0f} {base:12.6g} {base / gamma if gamma > 0 else float('nan'):6.2f} {t_base:6.1f} "
+              f"{'' if full is None else f'{full:.5g}':>10s} {'' if pub is None else f'{pub:.5g}':>10s} {gap:>6s}",
+              flush=True)
         if args.jsonl:
             with open(args.jsonl, "a") as fh:
-                fh.write(json.dumps({"name": name, "nx": nx, "gamma": gamma, "worst_gamma": worst, "time_s": t_med,
+                fh.write(json.dumps({"name": name, "nx": nx, "gamma": gamma, "worst_gamma": worst,
+                                     "gammas": [d.gamma for d, _ in runs], "seeds": seeds, "robust": robust,
+                                     "time_s": t_med, "time_max_s": t_max, "times_s": [t for _, t in runs],
                                      "evaluations": evals, "lmi_only_gamma": base, "lmi_only_time_s": t_base,
-                                     "full_order_gamma": full, "published": pub}) + "\n")
+                                     "full_order_gamma": full, "published": pub, "workers": args.workers}) + "\n")
+    print(f"designed {counts['designed']}, refused {counts['refused']}; over seeds {','.join(map(str, seeds))}: "
+          f"{counts['robust']} of {counts['designed']} within 0.5 % of their best (1e-6 absolute below 1e-4); "
+          f"of {counts['small']} with at most 10 states, {counts['slow']} take more than 10 s (median)")
 
 
 if __name__ == "__main__":

@@ -483,3 +483,69 @@ def test_the_answer_does_not_depend_on_the_number_of_workers(compleib, balance):
     assert one.gamma == two.gamma and one.evaluations == two.evaluations and one.starts == two.starts
     with pytest.raises(InputError, match="workers"):
         synthesize_sof_hinf(plant, workers=0)
+
+
+def _siso(num, den):
+    """A SISO plant u -> y with transfer function num/den (controllable canonical form), and a trivial
+    performance channel."""
+    import scipy.signal as ss
+
+    A, B, C, _ = ss.tf2ss(num, den)
+    n = A.shape[0]
+    return LTIPlant(A=A, Bw=B, Bu=B, Cz=C, Dzu=np.ones((1, 1)), Cy=C, Dyw=np.zeros((1, 1)), Dzw=np.zeros((1, 1)))
+
+
+def test_one_free_entry_gives_the_root_locus_minimum_of_the_abscissa():
+    """(s - 2)/((s - 1)(s + 3)) under u = k y: s^2 + (2 - k) s + (2 k - 3); the roots are complex for
+    k in (6 - 2 sqrt 5, 6 + 2 sqrt 5) with real part (k - 2)/2, and real below, where the larger one grows
+    as k falls: the smallest spectral abscissa is 2 - sqrt 5, at k = 6 - 2 sqrt 5 (closed form)."""
+    from msrubber.control.hinf.stabilisation import _as_structure, _one_entry_abscissa
+
+    plant = _siso([1.0, -2.0], np.polymul([1.0, -1.0], [1.0, 3.0]))
+    lower, reached, k = _one_entry_abscissa([plant], _as_structure(None, 1, 1))
+    assert lower <= 2 - np.sqrt(5) <= reached and reached - lower < 1e-8
+    assert k == pytest.approx(6 - 2 * np.sqrt(5), abs=1e-3)  # the minimum is a kink: k is less sharp
+    K = stabilizing_gain_of(plant)
+    assert 1.5 < K[0, 0] < 2.0  # Hurwitz: 2 - k > 0 and 2 k - 3 > 0
+
+
+def stabilizing_gain_of(plant):
+    from msrubber.control import stabilizing_gain
+
+    return stabilizing_gain(plant)
+
+
+@pytest.mark.parametrize("num, den", [([1.0, -2.0], np.polymul([1.0, -1.0], [1.0, -3.0])),  # k < -4 and k > -1.5
+                                      ([1.0], [1.0, 0.0, 0.0])])  # a double integrator: s^2 - k, never strictly stable
+def test_one_free_entry_that_no_value_stabilises_is_refused_with_its_bound(num, den):
+    plant = _siso(num, den)
+    with pytest.raises(InfeasibleError, match="at least") as err:
+        synthesize_sof_hinf(plant)
+    bound = float(str(err.value).split("at least ")[1].split()[0])
+    ks = np.concatenate([-np.logspace(-4, 6, 4000), [0.0], np.logspace(-4, 6, 4000)])
+    grid = min(float(np.max(np.linalg.eigvals(plant.A + k * plant.Bu @ plant.Cy).real)) for k in ks)
+    assert bound >= -1e-9 and bound <= grid + 1e-6  # a valid lower bound, at or above zero
+
+
+def test_compleib_nn3_is_proved_unstabilisable(compleib):
+    """NN3 (one input, one output): the characteristic polynomial's s^3 coefficient is -3.9 - k and its
+    s^2 coefficient 2.9 + 2.9 k, which cannot both be positive; the design says so with the root-locus bound,
+    which no gain on a grid beats."""
+    plant = LTIPlant.from_dict(compleib["NN3"], name="NN3")
+    with pytest.raises(InfeasibleError, match="'NN3'.*at least") as err:
+        synthesize_sof_hinf(plant)
+    bound = float(str(err.value).split("at least ")[1].split()[0])
+    ks = np.concatenate([-np.logspace(-3, 5, 3000), np.logspace(-3, 5, 3000)])
+    grid = min(float(np.max(np.linalg.eigvals(plant.A + k * plant.Bu @ plant.Cy).real)) for k in ks)
+    assert 0 < bound <= grid + 1e-9
+
+
+@pytest.mark.parametrize("name", ["NN10", "ROC3"])
+def test_compleib_plants_stabilised_only_by_the_wide_search(compleib, name):
+    """NN10 and ROC3 (stabilisable: every unstable mode is controllable and observable) were refused as
+    "no stabilising static output feedback found" before the wider search; it finds a gain for them."""
+    from msrubber.control import stabilizing_gain
+
+    plant = LTIPlant.from_dict(compleib[name], name=name)
+    K = stabilizing_gain(plant, seed=0)
+    assert np.max(np.linalg.eigvals(plant.A + plant.Bu @ K @ plant.Cy).real) < 0

@@ -36,7 +36,8 @@ __all__ = ["frequency_peaks", "minimax_sqp"]
 
 #: relative width of the frequency bracket at which a peak is located [-]
 PEAK_RTOL = 1e-6
-#: the step gives up ("slow") when the last STALL_ITERATIONS iterations gained less than STALL_RTOL
+#: the step gives up ("slow") when the last STALL_ITERATIONS iterations gained less than STALL_RTOL (relative to
+#: ``max(1, |f|)``: on the logarithm of a norm, as the design uses it, that is relative to the norm)
 STALL_ITERATIONS, STALL_RTOL = 25, 1e-6
 
 
@@ -385,7 +386,7 @@ def minimax_sqp(pieces, value, x0, piece_at=None, max_iter: int = 200, tol: floa
             stats["reason"] = "budget"
             break
         history.append(f)
-        if len(history) > STALL_ITERATIONS and history[-STALL_ITERATIONS - 1] - f <= STALL_RTOL * abs(f):
+        if len(history) > STALL_ITERATIONS and history[-STALL_ITERATIONS - 1] - f <= STALL_RTOL * max(1.0, abs(f)):
             stats["reason"] = "slow"  # crawling (along a stability boundary, say): the caller decides
             break
         lam = _qp_simplex(F - f, G, H)

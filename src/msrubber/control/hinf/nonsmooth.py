@@ -9,7 +9,7 @@ import numpy as np
 
 from ..minimax import minimax_sqp
 from .bounds import _max_norm
-from .objective import _Objective
+from .objective import _LogObjective, _Objective
 from .optimizers import _bfgs_weak_wolfe, _gradient_sampling
 from .scaling import _Scaled
 from .stabilisation import _max_abscissa, _spectral_abscissa_and_gradient
@@ -60,7 +60,7 @@ def _random_starts(sc: _Scaled, base_x, restarts: int, samples: int, rng, max_ga
     return starts
 
 
-def _sqp(f: _Objective, x0, max_evals: int) -> tuple[float, np.ndarray]:
+def _sqp(f: _LogObjective, x0, max_evals: int) -> tuple[float, np.ndarray]:
     """The minimax step of :mod:`msrubber.control.minimax` from ``x0`` within ``max_evals``
     evaluations: ``(value, x)``, never worse than ``x0``. Where it does not converge (it crawls along a
     stability boundary, where the peaks' linear models hold only over tiny steps, or runs out of
@@ -82,7 +82,7 @@ def _short_run(task):
     """A start's short BFGS run, in its own objective: ``(value, x, evaluations)``. Every budget counts its
     own evaluations, so a run gives the same answer in any process (the stage's ``workers``)."""
     coords, max_gain_norm, x0, max_evals = task
-    f = _Objective(coords, max_gain_norm)
+    f = _LogObjective(_Objective(coords, max_gain_norm))
     x, fx = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=max_evals)
     return fx, x, f.evaluations
 
@@ -90,7 +90,7 @@ def _short_run(task):
 def _long_run(task):
     """A chosen start's continuation: BFGS on a third of the budget, then the minimax step."""
     coords, max_gain_norm, x0, max_evals = task
-    f = _Objective(coords, max_gain_norm)
+    f = _LogObjective(_Objective(coords, max_gain_norm))
     x1, _ = _bfgs_weak_wolfe(f, x0, max_iter=100_000, max_evals=max_evals // 3)
     fx, x = _sqp(f, x1, max_evals)
     return fx, x, f.evaluations
@@ -114,8 +114,8 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
     against 3.52 and the paper's quarter car 8.4379 against 8.4614). Letting the best two of all runs
     continue instead was measured and dropped: the other coordinates' short runs then took the places of
     a start that ends best (AC3 3.611 against 3.419)."""
-    f = _Objective(sc, max_gain_norm)
-    fa = None if alt is None else _Objective(alt, max_gain_norm)
+    f = _LogObjective(_Objective(sc, max_gain_norm))
+    fa = None if alt is None else _LogObjective(_Objective(alt, max_gain_norm))
     rng = np.random.default_rng(seed)
     given = [sc.free(sc.to_scaled(K)) for K in starts_K]
     starts = []
@@ -164,8 +164,8 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
             fs, xs = _sqp(g, x, max_evals)
             if fs < fx:
                 x, fx = xs, fs
-            if not fx < before * (1 - 1e-5):
+            if not fx < before - 1e-5:  # log values: a relative gain of 1e-5
                 break
         results.append((fx, x, j))  # each step returns the best point it saw: fx never exceeds the start's
-    out = [(fx, coords[j].from_scaled(coords[j].expand(x)), True) for fx, x, j in results]
+    out = [(math.exp(fx), coords[j].from_scaled(coords[j].expand(x)), True) for fx, x, j in results]
     return out, remote + sum(o.evaluations for o in objectives), len(starts) * len(objectives)

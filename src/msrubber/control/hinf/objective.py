@@ -160,3 +160,50 @@ class _Objective:
                     G.append(gk[mask])
                     keys.append(((i, k), w))
         return float(f), np.array(F), np.array(G), keys
+
+
+class _LogObjective:
+    """The logarithm of an :class:`_Objective`: ``log f`` with gradient ``grad f / f``, and the peaks'
+    values and gradients likewise (``max_i log f_i = log max_i f_i``, so the minimisers are the same).
+
+    The nonsmooth stage works on it. On a plant whose infimum is 0 or far below the starts' values (an
+    exact cancellation of the channel, COMPleib AC12 and ROC5), the norm falls geometrically along a
+    valley; in ``log f`` that valley is a straight descent, while on ``f`` the gradient vanishes with
+    the value and BFGS and the minimax step stall (their tolerances, ``tol * max(1, f)``, are then
+    absolute). It is also what makes relative stopping tests mean the same at every scale of the norm.
+    Values are ``inf`` outside the domain, as the objective's."""
+
+    def __init__(self, f: _Objective):
+        self.f = f
+
+    @property
+    def evaluations(self) -> int:
+        return self.f.evaluations
+
+    @property
+    def sc(self):
+        return self.f.sc
+
+    def __call__(self, x):
+        v, g = self.f(x)
+        if not (math.isfinite(v) and v > 0):
+            return math.inf, g
+        return math.log(v), g / v
+
+    def value(self, x):
+        v, key = self.f.value(x)
+        return (math.log(v), key) if math.isfinite(v) and v > 0 else (math.inf, None)
+
+    def piece_at(self, x, key):
+        out = self.f.piece_at(x, key)
+        if out is None or not np.all(out[0] > 0):
+            return None
+        F, G, keys = out
+        return np.log(F), G / F[:, None], keys
+
+    def pieces(self, x, level: float = PEAK_LEVEL):
+        out = self.f.pieces(x, level)
+        if out is None or not (out[0] > 0 and np.all(out[1] > 0)):
+            return None
+        f, F, G, keys = out
+        return math.log(f), np.log(F), G / F[:, None], keys

@@ -11,8 +11,12 @@ import scipy.linalg as sla
 from ...exceptions import DimensionError, InfeasibleError, InputError
 from ..plant import LTIPlant, closed_loop_matrices
 from ..structure import GainStructure
-from .optimizers import _bfgs_weak_wolfe
+from .optimizers import _bfgs_weak_wolfe, _gradient_sampling
 from .scaling import _scale, _Scaled
+
+
+#: starts of the wider stabilisation search, when none of the first ``starts`` stabilises [-]
+WIDE_STARTS = 200
 
 
 def _spectral_abscissa_and_gradient(sc: _Scaled, max_gain_norm=None):
@@ -35,8 +39,12 @@ def _spectral_abscissa_and_gradient(sc: _Scaled, max_gain_norm=None):
                 worst = (float(ev[i].real), sp, vl[:, i], vr[:, i])
         a, sp, l, r = worst
         # d lambda = l^H Bu dK Cy r / (l^H r)
-        grad = np.real(np.outer(sp.Cy @ r, l.conj() @ sp.Bu) / (l.conj() @ r)).T
-        return a, grad[sc.structure.mask]
+        with np.errstate(all="ignore"):
+            grad = np.real(np.outer(sp.Cy @ r, l.conj() @ sp.Bu) / (l.conj() @ r)).T[sc.structure.mask]
+            size = float(np.linalg.norm(grad))
+        if not (math.isfinite(size) and size < 1e100):  # a defective eigenvalue (l^H r = 0): no gradient
+            return a, zero
+        return a, grad
 
     return f
 
@@ -100,6 +108,73 @@ def _marginal(plant: LTIPlant) -> float:
     return 1e3 * float(np.finfo(float).eps) * max(1.0, float(np.linalg.norm(plant.A, 2)))
 
 
+def _line_crossings(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The gains ``k`` at which ``A + k b c`` (a rank-one line of closed loops) has an eigenvalue on the
+    imaginary axis. With ``a(s) = det(s I - A)`` and ``a(s) - k m(s) = det(s I - A - k b c)``, an
+    eigenvalue ``j w`` needs ``a(j w) = k m(j w)`` for a real ``k``: at ``w = 0``, ``k = a(0) / m(0)``;
+    at ``w > 0``, a real root of ``Im(a(j w) conj(m(j w)))``, a polynomial in ``w``."""
+    a = np.real(np.poly(A))  # monic, degree n
+    m = a - np.real(np.poly(A + np.outer(b, c)))  # a(s) - det(sI - A - b c): degree < n
+    ks = []
+    if abs(m[-1]) > 0:
+        ks.append(a[-1] / m[-1])
+    n = a.size - 1
+    # p(j w) for a real polynomial p (highest power first): sum p_i (j w)^(n - i)
+    powers = np.arange(n, -1, -1)
+    jp = (1j) ** powers  # the coefficient of w^power in p(j w), per p_i
+    aw = a * jp  # a(j w) as a polynomial in w with complex coefficients (highest power first)
+    mw = np.concatenate([np.zeros(a.size - m.size), m]) * jp
+    # Im(a conj(m)) as a real polynomial in w: the product's coefficients
+    im = np.imag(np.polymul(aw, np.conj(mw)))
+    im = np.trim_zeros(np.where(np.abs(im) > 1e-14 * max(1.0, float(np.max(np.abs(im)))), im, 0.0), "f")
+    if im.size > 1:
+        for w in np.roots(im):
+            if abs(w.imag) <= 1e-7 * max(1.0, abs(w.real)) and w.real > 0:
+                mj = np.polyval(m, 1j * w.real)
+                if abs(mj) > 0:
+                    ks.append(float(np.real(np.polyval(a, 1j * w.real) / mj)))
+    return np.unique(np.array([k for k in ks if math.isfinite(k)], dtype=float))
+
+
+def _one_entry_abscissa(plants, st: GainStructure) -> tuple[float, float, float]:
+    """With one free entry of K, the smallest spectral abscissa (the largest over the plants) that any
+    value of the entry reaches: ``(lower, reached, k)``, an interval ``[lower, reached]`` of width at most
+    1e-10 max(1, |lambda(A)|) that holds it, and the value ``k`` of the entry that reaches ``reached``. Between two crossing gains
+    (:func:`_line_crossings`) no eigenvalue meets the imaginary axis, so the loop is stable on all or none
+    of such an interval; shifting A by ``sigma`` turns the same test into "is ``alpha < sigma``
+    reachable", and a bisection on ``sigma`` gives ``alpha_min``. This is the root locus read exactly:
+    a proof, not a search, that no static gain of this structure stabilises when ``alpha_min >= 0``."""
+    (i, j), = np.argwhere(st.mask)
+    lines = [(closed_loop_matrices(p, st.fixed)[0], p.Bu[:, i], p.Cy[j, :]) for p in plants]
+
+    def best_below(sigma):
+        ks = np.unique(np.concatenate([_line_crossings(A - sigma * np.eye(A.shape[0]), b, c) for A, b, c in lines]))
+        if ks.size == 0:
+            probes = np.array([0.0])
+        else:
+            span = max(1.0, float(np.max(np.abs(ks))))
+            probes = np.concatenate([[ks[0] - span], 0.5 * (ks[1:] + ks[:-1]), [ks[-1] + span]])
+        values = [max(float(np.max(np.linalg.eigvals(A + k * np.outer(b, c)).real)) for A, b, c in lines)
+                  for k in probes]
+        t = int(np.argmin(values))
+        return values[t], float(probes[t])
+
+    value, k = best_below(0.0)
+    hi = value  # reached
+    scale = max(1.0, max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A, _, _ in lines))
+    lo = -2.0 * scale - abs(hi)
+    for _ in range(80):  # bisection on sigma: is an abscissa below sigma reachable?
+        if hi - lo <= 1e-10 * scale:
+            break
+        mid = 0.5 * (lo + hi)
+        v, kv = best_below(mid)
+        if v < mid:
+            hi, k = v, kv
+        else:
+            lo = mid
+    return lo, hi, k
+
+
 def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-2,
                      max_gain_norm: float | None = None, structure=None) -> np.ndarray:
     """A static gain K (nu x ny) that stabilises the closed loop of every plant, kept small.
@@ -109,7 +184,16 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     the origin, then from ``starts - 1`` seeded random gains, and stops as soon as the abscissa is below
     ``-margin * max(1, |Re lambda(A)|_max)`` in balanced coordinates (a gain that is merely stable, not
     driven to large values, gives well-conditioned LMIs). If that level is not reached within two starts
-    of the first stabilising one, the most stable gain found is returned.
+    of the first stabilising one, the most stable gain found is returned. If none of those starts
+    stabilises, up to :data:`WIDE_STARTS` more start from log-uniform magnitudes over four decades, with
+    longer runs and gradient sampling at the end.
+
+    With one free entry (a single-input single-output plant, or a structure that fixes all but one
+    entry) the question is decided exactly: the imaginary-axis crossings of the root locus split the
+    line of gains into intervals, each stable or not as a whole, and a bisection on a shift of A gives
+    the smallest spectral abscissa that any value reaches. If it is not negative, the error states it
+    (COMPleib NN3: at least 2.136 1/s); if it is, and the searches have found nothing, the locus's gain
+    is returned.
 
     Parameters
     ----------
@@ -121,7 +205,8 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     Raises
     ------
     InfeasibleError
-        If no stabilising gain is found (or provably none exists, by the PBH tests).
+        If no stabilising gain is found, or provably none exists: by the PBH tests (a mode that u
+        cannot move or y cannot see), or, with one free entry, by the root locus (with the bound).
     """
     plants = _as_plants(plant)
     d = plants[0].dims
@@ -131,6 +216,9 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
         return st.fixed.copy()
     for p in plants:
         _check_sof_stabilizable(p)
+    # one free entry: the root locus decides exactly (the searches below still run first, and a gain
+    # they find wins, so that a rounding error in the locus can never refuse a stabilisable plant)
+    line = _one_entry_abscissa(plants, st) if st.n_free == 1 else None
     sc = _scale(plants, st)
     f = _spectral_abscissa_and_gradient(sc, max_gain_norm)
     rng = np.random.default_rng(seed)
@@ -149,10 +237,39 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
             stable_at = k if stable_at is None else stable_at
             if k - stable_at >= 2:  # stable, if short of the margin: two more tries, then take it
                 break
+    if not best[0] < 0 and line is None:
+        # none stable: a wider search, as HIFOO's, until one start stabilises: log-uniform magnitudes
+        # over four decades, longer runs, and gradient sampling from the best point where BFGS stalls
+        # at a kink of the abscissa (a multiple eigenvalue). On COMPleib NN10 and ROC3 about one start in
+        # 60 ends stable (measured over seeds 0-2), from starts of norm 0.5-10 in balanced units.
+        for k in range(WIDE_STARTS):
+            x0 = rng.normal(size=st.n_free) * 10.0 ** rng.uniform(-2.0, 2.0)
+            x, fx = _bfgs_weak_wolfe(f, x0, max_iter=1000, target=target)
+            if fx < best[0]:
+                best = (fx, x)
+            if best[0] < 0:
+                break
+        if not best[0] < 0 and math.isfinite(best[0]):
+            x, fx = _gradient_sampling(f, best[1], best[0], rng, max_evals=200 * (st.n_free + 2))
+            x, fx = _bfgs_weak_wolfe(f, x, max_iter=1000, target=target) if fx < best[0] else (x, fx)
+            best = min(best, (fx, x), key=lambda c: c[0])
     if best[0] < 0 and _max_abscissa(plants, sc.from_scaled(sc.expand(best[1]))) < -margin_0:
         return sc.from_scaled(sc.expand(best[1]))
+    if line is not None:
+        lower, reached, k = line
+        K = st.fixed.copy()
+        K[st.mask] = k
+        if reached < -margin_0 and _max_abscissa(plants, K) < -margin_0:
+            return K
+        where = f"plant {plants[0].name!r}: " if len(plants) == 1 and plants[0].name else ""
+        raise InfeasibleError(
+            f"{where}no static output feedback can stabilise this plant{'' if st.is_full else ' with this structure'}: "
+            f"with one free gain entry, every value leaves a closed-loop spectral abscissa of at least {lower:.6g} 1/s "
+            "(the imaginary-axis crossings of the root locus, bisected)"
+            + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)"))
     raise InfeasibleError(
-        f"no stabilising static output feedback found from {starts} starts (best closed-loop spectral abscissa "
+        f"no stabilising static output feedback found from {starts + WIDE_STARTS} starts and gradient sampling (best "
+        "closed-loop spectral abscissa "
         f"{best[0]:.4g} 1/s in balanced coordinates); the plant may not be stabilisable by static output feedback"
         + ("" if st.is_full else " with this structure") + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)")
     )
