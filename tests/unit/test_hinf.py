@@ -193,6 +193,40 @@ def test_exact_gradient_matches_finite_differences(compleib):
     np.testing.assert_allclose(grad, fd, rtol=1e-4)
 
 
+def test_log_objective_is_the_logarithm_with_its_derivative(compleib):
+    """The nonsmooth stage's objective (docs/interpretations.md H12): log of the norm, whose gradient
+    matches central differences of log(norm) from the norm alone, and its peaks are the logarithms of
+    the norm's peaks."""
+    from msrubber.control import GainStructure, stabilizing_gain
+    from msrubber.control.hinf import _Objective, _scale
+    from msrubber.control.hinf.objective import _LogObjective
+
+    plant = LTIPlant.from_dict(compleib["AC4"])
+    sc = _scale([plant], GainStructure.full(1, 2))
+    f, g = _Objective(sc), _LogObjective(_Objective(sc))
+    x = sc.free(sc.to_scaled(stabilizing_gain(plant))) * 1.05
+    value, grad = g(x)
+    assert value == pytest.approx(np.log(f(x)[0]), rel=1e-14)
+    fd = np.array([(np.log(f(x + h)[0]) - np.log(f(x - h)[0])) / 2e-6 for h in 1e-6 * np.eye(2)])
+    np.testing.assert_allclose(grad, fd, rtol=1e-4)
+    top, F, G, _ = f.pieces(x)
+    ltop, lF, lG, _ = g.pieces(x)
+    assert ltop == pytest.approx(np.log(top)) and np.allclose(lF, np.log(F)) and np.allclose(lG, G / F[:, None])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_channel_that_a_gain_cancels_is_cancelled_to_rounding(seed):
+    """z = x1 + x2 + u under y = x: K = (-1, -1) makes T_zw identically zero (closed form). On the norm
+    itself the searches stopped near 2e-13, where their absolute tolerances end; on its logarithm
+    (docs/interpretations.md H12) they go on to rounding."""
+    A = np.array([[-1.0, 0.3], [0.0, -2.0]])
+    plant = LTIPlant(A=A, Bw=[[1.0], [0.5]], Bu=[[1.0], [1.0]], Cz=[[1.0, 1.0]], Dzu=[[1.0]], Cy=np.eye(2),
+                     Dyw=[[0.0], [0.0]], Dzw=[[0.0]])
+    d = synthesize_sof_hinf(plant, seed=seed, lower_bound=False)
+    assert d.gamma < 1e-14
+    np.testing.assert_allclose(d.K, [[-1.0, -1.0]], atol=1e-12)
+
+
 def test_balanced_coordinates_keep_the_norm_computable():
     """The optimiser works in balanced coordinates; there its norm must still be the true one. COMPleib
     TF1's A is nearly triangular: balancing A alone (LAPACK gebal) scaled the states by up to 3e10, left
@@ -310,6 +344,23 @@ def test_one_stabilising_gain_for_a_stable_and_an_unstable_plant(order):
 
     plants = [plant(1.0), plant(-1.0)][::1 if order == 0 else -1]
     K = stabilizing_gain(plants)
+    assert max(float(np.max(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants) < 0
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_one_stabilising_gain_for_two_plants_over_two_entries(order):
+    """The same with two free entries (y = x of two states), where the search alone must find the gain
+    (one free entry is decided by the root locus, which would cover a wrong search): x1' = x1 + u is
+    unstable in one plant and x1' = -x1 + u stable in the other."""
+    from msrubber.control import stabilizing_gain
+
+    def plant(a):
+        return LTIPlant(A=[[a, 0.0], [0.5, -2.0]], Bw=[[1.0], [0.0]], Bu=[[1.0], [0.0]], Cz=[[1.0, 0.0]],
+                        Cy=np.eye(2), Dyw=np.zeros((2, 1)))
+
+    plants = [plant(1.0), plant(-1.0)][::1 if order == 0 else -1]
+    K = stabilizing_gain(plants)
+    assert K.shape == (1, 2)
     assert max(float(np.max(np.linalg.eigvals(closed_loop_matrices(p, K)[0]).real)) for p in plants) < 0
 
 

@@ -29,7 +29,7 @@ from ..inverse.kernels import PATH_ROWS, field_table
 from ..inverse.solver import InverseOptions, _method_code
 from ..materials.kernels import field_dependent, maxwell_coefficients, step_params_into
 from ..vehicle.device import EQ30_MODULUS
-from .engine import _actuate, _inverse_command, _law_command
+from .engine import N_DEVICE_PARAMS, _actuate, _inverse_command, _law_command
 
 __all__ = ["mount_path", "mount_history", "MountHistory", "PREDICTORS", "SENSORS"]
 
@@ -74,7 +74,7 @@ def mount_path(deflection, rate, y, dt, code, B_const, B_on, klin, mode, G, p, G
     Q = np.zeros((n, 2))
     V = np.zeros((n, 2))
     kinds = np.zeros(1, dtype=np.int64)
-    dpar = np.zeros((1, 16))
+    dpar = np.zeros((1, N_DEVICE_PARAMS))  # unused for an MS-rubber device (its kind, 0)
     Bconst = np.array([B_const])
     Bon = np.array([B_on])
     kl = np.array([klin])

@@ -7,7 +7,9 @@ methods are those of HIFOO (Burke, Henrion, Lewis & Overton 2006, IFAC ROCOND, d
 and hinfstruct (Apkarian & Noll 2006, IEEE TAC 51(1):71-86, doi:10.1109/TAC.2005.860290):
 
 1. **Stabilisation.** ``K = 0`` (or the fixed part of the structure) where it stabilises every plant;
-   otherwise the minimiser of the largest closed-loop spectral abscissa, by the BFGS below.
+   otherwise the minimiser of the largest closed-loop spectral abscissa, by the BFGS below, from up to
+   220 starts. With one free entry of K the root locus decides exactly, and a plant that no value
+   stabilises is refused with the smallest spectral abscissa that any value reaches.
 2. **Coordinate descent over LMIs** (the paper's method, Eq. 29; Ebihara, Peaucelle & Arzelier 2015,
    *S-Variable Approach to LMI-Based Robust Control*, Springer, doi:10.1007/978-1-4471-6606-1). The
    bounded-real-lemma matrix inequality is bilinear in (P, K). With K fixed it is an LMI in (P, gamma);
@@ -15,7 +17,8 @@ and hinfstruct (Apkarian & Noll 2006, IEEE TAC 51(1):71-86, doi:10.1109/TAC.2005
    the two never increases the bound gamma, since the previous point stays feasible. The LMIs are solved
    by cvxpy with Clarabel (SCS as a fallback for the first one). Every bound is checked against the
    exact norm of its own gain: an SDP answer below it (an inaccurate solve) ends the descent.
-3. **Nonsmooth optimisation of the exact norm** from several starts (the stabilising gain, the LMI gain,
+3. **Nonsmooth optimisation of the exact norm** (of its logarithm, which has the same minimisers and
+   keeps the stopping tests relative where the norm falls towards 0) from several starts (the stabilising gain, the LMI gain,
    seeded random gains, stabilised where needed): BFGS with a weak-Wolfe line search (Lewis & Overton
    2013, Math. Program. 141:135-163, doi:10.1007/s10107-012-0514-2) on ``x -> max_i ||T_zw,i||_inf``,
    whose gradient with respect to the free entries of K at the peak frequency is ``Re(Y v u^H Z)^T``
