@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.signal as ss
 from scipy.optimize import minimize
 
 from msrubber import DimensionError, InfeasibleError, InputError
@@ -539,10 +540,7 @@ def test_the_answer_does_not_depend_on_the_number_of_workers(compleib, balance):
 def _siso(num, den):
     """A SISO plant u -> y with transfer function num/den (controllable canonical form), and a trivial
     performance channel."""
-    import scipy.signal as ss
-
     A, B, C, _ = ss.tf2ss(num, den)
-    n = A.shape[0]
     return LTIPlant(A=A, Bw=B, Bu=B, Cz=C, Dzu=np.ones((1, 1)), Cy=C, Dyw=np.zeros((1, 1)), Dzw=np.zeros((1, 1)))
 
 
@@ -550,20 +548,15 @@ def test_one_free_entry_gives_the_root_locus_minimum_of_the_abscissa():
     """(s - 2)/((s - 1)(s + 3)) under u = k y: s^2 + (2 - k) s + (2 k - 3); the roots are complex for
     k in (6 - 2 sqrt 5, 6 + 2 sqrt 5) with real part (k - 2)/2, and real below, where the larger one grows
     as k falls: the smallest spectral abscissa is 2 - sqrt 5, at k = 6 - 2 sqrt 5 (closed form)."""
+    from msrubber.control import stabilizing_gain
     from msrubber.control.hinf.stabilisation import _as_structure, _one_entry_abscissa
 
     plant = _siso([1.0, -2.0], np.polymul([1.0, -1.0], [1.0, 3.0]))
     lower, reached, k = _one_entry_abscissa([plant], _as_structure(None, 1, 1))
     assert lower <= 2 - np.sqrt(5) <= reached and reached - lower < 1e-8
     assert k == pytest.approx(6 - 2 * np.sqrt(5), abs=1e-3)  # the minimum is a kink: k is less sharp
-    K = stabilizing_gain_of(plant)
+    K = stabilizing_gain(plant)
     assert 1.5 < K[0, 0] < 2.0  # Hurwitz: 2 - k > 0 and 2 k - 3 > 0
-
-
-def stabilizing_gain_of(plant):
-    from msrubber.control import stabilizing_gain
-
-    return stabilizing_gain(plant)
 
 
 @pytest.mark.parametrize("num, den", [([1.0, -2.0], np.polymul([1.0, -1.0], [1.0, -3.0])),  # k < -4 and k > -1.5
