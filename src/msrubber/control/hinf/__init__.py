@@ -18,9 +18,9 @@ and hinfstruct (Apkarian & Noll 2006, IEEE TAC 51(1):71-86, doi:10.1109/TAC.2005
    by cvxpy with Clarabel (SCS as a fallback for the first one). Every bound is checked against the
    exact norm of its own gain: an SDP answer below it (an inaccurate solve) ends the descent.
 3. **Nonsmooth optimisation of the exact norm** (of its logarithm, which has the same minimisers and
-   keeps the stopping tests relative where the norm falls towards 0) from several starts (the stabilising gain, the LMI gain,
-   seeded random gains, stabilised where needed): BFGS with a weak-Wolfe line search (Lewis & Overton
-   2013, Math. Program. 141:135-163, doi:10.1007/s10107-012-0514-2) on ``x -> max_i ||T_zw,i||_inf``,
+   keeps the stopping tests relative where the norm falls towards 0) from several starts (the
+   stabilising gain, the LMI gain, seeded random gains, stabilised where needed): BFGS with a weak-Wolfe
+   line search (Lewis & Overton 2013, Math. Program. 141:135-163, doi:10.1007/s10107-012-0514-2) on ``x -> max_i ||T_zw,i||_inf``,
    whose gradient with respect to the free entries of K at the peak frequency is ``Re(Y v u^H Z)^T``
    (exact, from the singular vectors; no finite differences); from the best two, the minimax step of
    hinfstruct (:mod:`msrubber.control.minimax`: every frequency peak near the norm at once, in a

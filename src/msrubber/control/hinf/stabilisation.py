@@ -139,16 +139,17 @@ def _line_crossings(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
 def _one_entry_abscissa(plants, st: GainStructure) -> tuple[float, float, float]:
     """With one free entry of K, the smallest spectral abscissa (the largest over the plants) that any
     value of the entry reaches: ``(lower, reached, k)``, an interval ``[lower, reached]`` of width at most
-    1e-10 max(1, |lambda(A)|) that holds it, and the value ``k`` of the entry that reaches ``reached``. Between two crossing gains
-    (:func:`_line_crossings`) no eigenvalue meets the imaginary axis, so the loop is stable on all or none
-    of such an interval; shifting A by ``sigma`` turns the same test into "is ``alpha < sigma``
+    1e-10 max(1, |lambda(A)|) that holds it, and the value ``k`` of the entry that reaches ``reached``.
+    Between two crossing gains (:func:`_line_crossings`) no eigenvalue meets the imaginary axis, so the
+    loop is stable on all or none of such an interval; shifting A by ``sigma`` turns the same test into "is ``alpha < sigma``
     reachable", and a bisection on ``sigma`` gives ``alpha_min``. This is the root locus read exactly:
     a proof, not a search, that no static gain of this structure stabilises when ``alpha_min >= 0``."""
     (i, j), = np.argwhere(st.mask)
     lines = [(closed_loop_matrices(p, st.fixed)[0], p.Bu[:, i], p.Cy[j, :]) for p in plants]
 
     def best_below(sigma):
-        ks = np.unique(np.concatenate([_line_crossings(A - sigma * np.eye(A.shape[0]), b, c) for A, b, c in lines]))
+        shifted = [_line_crossings(A - sigma * np.eye(A.shape[0]), b, c) for A, b, c in lines]
+        ks = np.unique(np.concatenate(shifted))
         if ks.size == 0:
             probes = np.array([0.0])
         else:
@@ -268,8 +269,8 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
             "(the imaginary-axis crossings of the root locus, bisected)"
             + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)"))
     raise InfeasibleError(
-        f"no stabilising static output feedback found from {starts + WIDE_STARTS} starts and gradient sampling (best "
-        "closed-loop spectral abscissa "
-        f"{best[0]:.4g} 1/s in balanced coordinates); the plant may not be stabilisable by static output feedback"
+        f"no stabilising static output feedback found from {starts + WIDE_STARTS} starts and gradient sampling "
+        f"(best closed-loop spectral abscissa {best[0]:.4g} 1/s in balanced coordinates); the plant may not be "
+        "stabilisable by static output feedback"
         + ("" if st.is_full else " with this structure") + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)")
     )
