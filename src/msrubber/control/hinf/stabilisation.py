@@ -136,6 +136,14 @@ def _line_crossings(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return np.unique(np.array([k for k in ks if math.isfinite(k)], dtype=float))
 
 
+def _floor_digits(x: float, digits: int = 6) -> float:
+    """``x`` rounded down to ``digits`` significant digits, so that a printed lower bound stays one."""
+    if x == 0 or not math.isfinite(x):
+        return x
+    e = math.floor(math.log10(abs(x))) - digits + 1
+    return math.floor(x / 10.0**e) * 10.0**e
+
+
 def _one_entry_abscissa(plants, st: GainStructure) -> tuple[float, float, float]:
     """With one free entry of K, the smallest spectral abscissa (the largest over the plants) that any
     value of the entry reaches: ``(lower, reached, k)``, an interval ``[lower, reached]`` of width at most
@@ -193,7 +201,7 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
     entry) the question is decided exactly: the imaginary-axis crossings of the root locus split the
     line of gains into intervals, each stable or not as a whole, and a bisection on a shift of A gives
     the smallest spectral abscissa that any value reaches. If it is not negative, the error states it
-    (COMPleib NN3: at least 2.136 1/s); if it is, and the searches have found nothing, the locus's gain
+    (COMPleib NN3: at least 2.13588 1/s); if it is, and the searches have found nothing, the locus's gain
     is returned.
 
     Parameters
@@ -265,7 +273,8 @@ def stabilizing_gain(plant, seed: int = 0, starts: int = 20, margin: float = 1e-
         where = f"plant {plants[0].name!r}: " if len(plants) == 1 and plants[0].name else ""
         raise InfeasibleError(
             f"{where}no static output feedback can stabilise this plant{'' if st.is_full else ' with this structure'}: "
-            f"with one free gain entry, every value leaves a closed-loop spectral abscissa of at least {lower:.6g} 1/s "
+            f"with one free gain entry, every value leaves a closed-loop spectral abscissa of at least "
+            f"{_floor_digits(lower):.6g} 1/s "
             "(the imaginary-axis crossings of the root locus, bisected)"
             + ("" if len(plants) == 1 else f" (for all {len(plants)} plants at once)"))
     raise InfeasibleError(
