@@ -9,7 +9,7 @@ The body acceleration, the suspension and the tire deflection against time (the 
 import matplotlib.pyplot as plt
 
 from msrubber.control.strategies import PAPER_STRATEGIES
-from msrubber.study.build import ControlSetup, paper_bump, run_strategies
+from msrubber.scenario import ControlSetup, paper_bump, run_strategies
 from msrubber import MSRubber, get_parameter_set
 
 results = run_strategies(PAPER_STRATEGIES, paper_bump(), material=MSRubber(get_parameter_set("wang2021-round3")),

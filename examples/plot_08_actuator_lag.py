@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 from dataclasses import replace
 
 from msrubber import MSRubber, get_parameter_set
-from msrubber.study.build import ControlSetup, paper_random_road, run_strategies
+from msrubber.scenario import ControlSetup, paper_random_road, run_strategies
 from msrubber.vehicle.actuator import FieldActuator
 
 material = MSRubber(get_parameter_set("wang2021-round3"))

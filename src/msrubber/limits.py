@@ -13,6 +13,7 @@ field of 5 T, a modulus in the wrong unit), not to second-guess an engineer.
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 
@@ -141,7 +142,6 @@ def check_seed(seed) -> int:
     InputError
         For a seed that is not an integer, or is negative or too large.
     """
-    import operator
 
     try:
         if isinstance(seed, bool):

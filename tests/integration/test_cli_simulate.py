@@ -46,9 +46,9 @@ def test_simulate_json_csv_plot(tmp_path):
         assert out["peak"][m] == pytest.approx(float(np.max(np.abs(ts[:, c]))), rel=1e-12)
     from msrubber.control.strategies import make_strategy
     from msrubber.roads import random_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
 
-    api = Simulation(make_strategy("hinf"), random_road(seed=0, duration=1.0)).run()
+    api = VehicleSimulation("quarter", make_strategy("hinf"), random_road(seed=0, duration=1.0)).run()
     assert out["rms"] == pytest.approx(api.rms, rel=1e-12) and out["vdv"] == pytest.approx(api.vdv, rel=1e-12)
 
 
@@ -169,11 +169,11 @@ def test_reproduce_writes_the_report(tmp_path):
 
     from msrubber.control.strategies import make_strategy
     from msrubber.roads import bump_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
 
     rows = list(_csv.DictReader((out / "table1_bump_rms.csv").read_text().splitlines()))
     ours = {(r["strategy"], r["metric"]): float(r["ours"]) for r in rows}
-    api = Simulation(make_strategy("hinf", K=(8945.9, 2952.2)), bump_road(duration=5.0)).run().rms
+    api = VehicleSimulation("quarter", make_strategy("hinf", K=(8945.9, 2952.2)), bump_road(duration=5.0)).run().rms
     for m in ("body_acceleration", "suspension_deflection", "tire_deflection"):
         assert ours[("hinf", m)] == pytest.approx(api[m], rel=1e-9)
         assert float(next(r["ratio"] for r in rows if r["strategy"] == "hinf" and r["metric"] == m)) == pytest.approx(

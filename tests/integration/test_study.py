@@ -380,7 +380,7 @@ def test_tuned_constants_in_a_study(tmp_path):
     from msrubber.control.strategies import make_strategy
     from msrubber.experiments.tuning import EvaluationSetup, evaluate
     from msrubber.roads import bump_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
     from msrubber.study.pipeline import run_study
 
     text = """
@@ -403,12 +403,12 @@ seed = 4
     st = parse_study(text, "s.toml")
     assert st.constants == {"skyhook-continuous": {"c_sky": 650.0}, "lqr": {"rho": 3.0}}
     res = run_study(st, tmp_path / "o")
-    api = Simulation(make_strategy("skyhook-continuous", c_sky=650.0), bump_road(duration=0.8),
+    api = VehicleSimulation("quarter", make_strategy("skyhook-continuous", c_sky=650.0), bump_road(duration=0.8),
                      material=MSRubber(get_parameter_set("wang2021-round3"))).run().rms
     for m, v in res.results["b"]["skyhook-continuous"].items():
         if m in api:
             assert v["mean"] == pytest.approx(api[m], rel=1e-12)
-    default = Simulation(make_strategy("skyhook-continuous"), bump_road(duration=0.8)).run().rms
+    default = VehicleSimulation("quarter", make_strategy("skyhook-continuous"), bump_road(duration=0.8)).run().rms
     assert res.results["b"]["skyhook-continuous"]["body_acceleration"]["mean"] != default["body_acceleration"]
     ev = EvaluationSetup(realizations=3, duration=0.5, seed=4)
     for s, values in (("skyhook-continuous", {"c_sky": 650.0}), ("lqr", {"rho": 3.0})):

@@ -25,8 +25,8 @@ def test_result_objects_have_to_dict_and_a_summary(cls):
 def test_summary_of_a_run_names_its_numbers():
     from msrubber.control.strategies import make_strategy
     from msrubber.roads import bump_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
 
-    r = Simulation(make_strategy("passive-off"), bump_road(duration=0.5)).run()
+    r = VehicleSimulation("quarter", make_strategy("passive-off"), bump_road(duration=0.5)).run()
     text = r.summary()
     assert f"{r.rms['body_acceleration']:.5g}" in text and "passive-off on bump" in text

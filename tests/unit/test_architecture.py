@@ -19,7 +19,7 @@ def _module_name(path: Path) -> str:
 
 def import_graph() -> dict[str, set[str]]:
     """module -> the package's modules that it imports (``from .x import name`` counts as importing the
-    module ``x.name`` when that is a module, else ``x``)."""
+    module ``x.name`` when that is a module, else ``x``), and the packages whose ``__init__`` that runs."""
     files = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
     graph = {}
     for mod, path in files.items():
@@ -37,7 +37,12 @@ def import_graph() -> dict[str, set[str]]:
                     deps.add(sub if sub in files else target)
             elif isinstance(node, ast.Import):
                 deps.update(alias.name for alias in node.names)
-        graph[mod] = {d for d in deps if d in files and d != mod}
+        # importing ``a.b.c`` runs ``a.b``'s ``__init__`` first: an edge to every package on the way, except
+        # this module's own packages (which are running already when it is imported)
+        for d in list(deps):
+            parts = d.split(".")
+            deps.update(".".join(parts[:i]) for i in range(2, len(parts)))
+        graph[mod] = {d for d in deps if d in files and d != mod and not mod.startswith(d + ".")}
     return graph
 
 
@@ -78,6 +83,14 @@ def test_the_import_graph_has_no_cycle():
     graph = import_graph()
     assert "msrubber.simulation" in graph and "msrubber.materials.kernels" in graph["msrubber.materials.model"]
     assert cycles(graph) == []
+
+
+def test_a_submodule_import_runs_its_packages_init():
+    """``experiments.montecarlo`` imports ``scenario``, not ``study``: a cycle through a package's
+    ``__init__`` (study -> pipeline -> experiments -> study.build) counts."""
+    graph = import_graph()
+    assert "msrubber.simulation" in graph["msrubber.scenario"]  # via msrubber.simulation.vehicle
+    assert "msrubber.study" not in graph["msrubber.experiments.montecarlo"]
 
 
 def test_the_cycle_finder_finds_cycles():

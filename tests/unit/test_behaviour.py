@@ -19,7 +19,7 @@ from msrubber import MSRubber, get_parameter_set
 from msrubber.control.strategies import make_strategy, paper_strategy
 from msrubber.experiments.montecarlo import summarize
 from msrubber.roads import bump_road, random_road
-from msrubber.simulation import Simulation
+from msrubber.simulation import VehicleSimulation
 from msrubber.vehicle import WANG2021_DEVICE
 from msrubber.vehicle.actuator import FieldActuator
 
@@ -46,25 +46,25 @@ def body_velocity(res):
 def skyhook_command(res):
     """Eq. (31) on the measurements of the previous step: B_on if dz_s/dt (z_s - z_t) > 0, else 0."""
     vs = body_velocity(res)
-    x = res.suspension_deflection
+    x = res.suspension_deflection[:, 0]
     prod = vs[:-1] * x[:-1]
     return np.where(prod > 0, B_ON, 0.0), np.abs(prod)
 
 
 def test_skyhook_switches_on_exactly_when_body_velocity_and_deflection_agree():
-    res = Simulation(paper_strategy("skyhook"), bump_road(duration=2.0)).run()
+    res = VehicleSimulation("quarter", paper_strategy("skyhook"), bump_road(duration=2.0)).run()
     expected, margin = skyhook_command(res)
     clear = margin > 1e-12  # away from a sign change, where rounding could tip the decision
     assert clear.mean() > 0.95
-    assert np.array_equal(res.field_T[1:][clear], expected[clear])
-    assert 0.2 < np.mean(res.field_T[1:] == B_ON) < 0.8  # it does switch
+    assert np.array_equal(res.field_T[1:, 0][clear], expected[clear])
+    assert 0.2 < np.mean(res.field_T[1:, 0] == B_ON) < 0.8  # it does switch
 
 
 def test_field_lag_is_a_first_order_step_response():
     tau, dt = 0.02, 1e-3
-    res = Simulation(paper_strategy("skyhook"), bump_road(duration=2.0), actuator=FieldActuator(tau_B=tau)).run()
+    res = VehicleSimulation("quarter", paper_strategy("skyhook"), bump_road(duration=2.0), actuator=FieldActuator(tau_B=tau)).run()
     cmd, margin = skyhook_command(res)
-    B = res.field_T
+    B = res.field_T[:, 0]
     # dB = (B_cmd - B)(1 - e^(-dt/tau)) over each step, the command held over the step
     expected = B[:-1] + (cmd - B[:-1]) * (1.0 - math.exp(-dt / tau))
     clear = margin > 1e-12
@@ -75,10 +75,10 @@ def test_field_lag_is_a_first_order_step_response():
 def test_vanishing_lag_is_the_ideal_field():
     """tau_B -> 0 through the lag's own arithmetic (e^(-dt/tau) = 0) is the paper's instant field."""
     road = random_road(seed=1, duration=1.0)
-    ideal = Simulation(paper_strategy("skyhook"), road).run()
-    tiny = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=1e-9)).run()
+    ideal = VehicleSimulation("quarter", paper_strategy("skyhook"), road).run()
+    tiny = VehicleSimulation("quarter", paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=1e-9)).run()
     assert np.array_equal(ideal.field_T, tiny.field_T)
-    slow = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=0.05)).run()
+    slow = VehicleSimulation("quarter", paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=0.05)).run()
     assert not np.array_equal(ideal.field_T, slow.field_T)
 
 
@@ -87,15 +87,15 @@ def test_semi_active_desired_force_is_the_h_infinity_law(force_mode):
     """F_des = u + k_lin x (linear+u) or u, with u = K y on the previous step's measurements and x the
     step's predicted deflection; k_lin = 8000 N/m from Eq. (30)."""
     road = bump_road(duration=1.0)
-    res = Simulation(make_strategy("hinf", K=PAPER_K, force_mode=force_mode), road).run()
+    res = VehicleSimulation("quarter", make_strategy("hinf", K=PAPER_K, force_mode=force_mode), road).run()
     dt = road.dt
-    x = res.suspension_deflection
+    x = res.suspension_deflection[:, 0]
     v1, a1 = newmark_rates(x, dt)
-    u = PAPER_K[0] * res.tire_deflection[:-1] + PAPER_K[1] * body_velocity(res)[:-1]
+    u = PAPER_K[0] * res.tire_deflection[:-1, 0] + PAPER_K[1] * body_velocity(res)[:-1]
     x_pred = x[:-1] + dt * v1[:-1] + 0.5 * dt**2 * a1[:-1]
     k_lin = 8000.0 if force_mode == "linear+u" else 0.0
     expected = u + k_lin * x_pred
-    got = res.desired_force[1:]
+    got = res.desired_force[1:, 0]
     scale = np.max(np.abs(expected))
     assert np.max(np.abs(got - expected)) <= 1e-6 * scale
 
@@ -111,11 +111,11 @@ def test_device_geometry_literal_values():
 def test_rubber_force_is_the_material_at_the_device_strain():
     """F_r = A tau(gamma = x / (5 x 0.04 m), B), with the stress from the material model's own API."""
     road = bump_road(duration=1.0)
-    res = Simulation(paper_strategy("passive-on"), road).run()
+    res = VehicleSimulation("quarter", paper_strategy("passive-on"), road).run()
     model = MSRubber(get_parameter_set("wang2021-round3"))
-    strain = res.suspension_deflection / (5 * 0.04)
-    stress, _ = model.simulate(strain[1:], res.field_T[1:], road.dt)
-    assert np.allclose(res.rubber_force[1:], 2 * 0.1**2 * stress, rtol=1e-9, atol=1e-9)
+    strain = res.suspension_deflection[:, 0] / (5 * 0.04)
+    stress, _ = model.simulate(strain[1:], res.field_T[1:, 0], road.dt)
+    assert np.allclose(res.device_force[1:, 0], 2 * 0.1**2 * stress, rtol=1e-9, atol=1e-9)
 
 
 def test_random_road_spectrum_against_eq49_literal_level_and_slope():

@@ -8,7 +8,7 @@ import pytest
 from msrubber.control import LTIPlant, closed_loop_matrices, lqr_gain
 from msrubber.control.strategies import ALL_STRATEGIES, ALL_STATES, make_strategy, paper_strategy
 from msrubber.roads import bump_road, random_road
-from msrubber.simulation import Simulation
+from msrubber.simulation import VehicleSimulation
 from msrubber.vehicle import hinf_plant_matrices
 from msrubber.vehicle.actuator import FieldActuator
 from msrubber.vehicle.comfort import dynamic_tire_load, vdv, weighted_acceleration, weighted_rms, wk_magnitude
@@ -50,9 +50,9 @@ def test_prewarped_and_oversampled_weightings_agree_on_a_simulation():
     and VDV to 3e-4 on the paper's random road (measured: 5e-5 to 1.3e-4)."""
     from msrubber.control.strategies import make_strategy
     from msrubber.roads import random_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
 
-    res = Simulation(make_strategy("skyhook"), random_road(seed=1)).run()
+    res = VehicleSimulation("quarter", make_strategy("skyhook"), random_road(seed=1)).run()
     dt = 1e-3
     a = weighted_acceleration(res.body_acceleration, dt)
     b = weighted_acceleration(res.body_acceleration, dt, design="oversampled")
@@ -89,21 +89,21 @@ def test_dynamic_tire_load_definition():
 
 def test_lag_and_slew_shape_the_field():
     road = random_road(seed=1, duration=1.0)
-    ideal = Simulation(paper_strategy("skyhook"), road).run()
-    lagged = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=0.02)).run()
-    slewed = Simulation(paper_strategy("skyhook"), road, actuator=FieldActuator(slew_rate=10.0)).run()
+    ideal = VehicleSimulation("quarter", paper_strategy("skyhook"), road).run()
+    lagged = VehicleSimulation("quarter", paper_strategy("skyhook"), road, actuator=FieldActuator(tau_B=0.02)).run()
+    slewed = VehicleSimulation("quarter", paper_strategy("skyhook"), road, actuator=FieldActuator(slew_rate=10.0)).run()
     assert set(np.unique(ideal.field_T)) <= {0.0, 0.83}
     assert len(np.unique(lagged.field_T)) > 10  # the lag fills in the switching
-    assert np.max(np.abs(np.diff(slewed.field_T))) <= 10.0 * road.dt * (1 + 1e-9)
+    assert np.max(np.abs(np.diff(slewed.field_T[:, 0]))) <= 10.0 * road.dt * (1 + 1e-9)
     assert lagged.rms["body_acceleration"] != ideal.rms["body_acceleration"]
 
 
 def test_coil_energy():
     road = bump_road(duration=1.0)
-    on = Simulation(paper_strategy("passive-on"), road).run()
+    on = VehicleSimulation("quarter", paper_strategy("passive-on"), road).run()
     act = FieldActuator()
     assert on.coil_energy == pytest.approx(act.resistance * (0.83 / act.tesla_per_ampere) ** 2 * 1.0, rel=1e-9)
-    assert Simulation(paper_strategy("passive-off"), road).run().coil_energy == 0.0
+    assert VehicleSimulation("quarter", paper_strategy("passive-off"), road).run().coil_energy == 0.0
 
 
 def test_lqr_stabilises_the_linear_quarter_car():
@@ -140,20 +140,21 @@ def test_run_metrics_equal_the_definitions():
     """The compiled metrics of a run (one pass) against each metric computed on its own with numpy."""
     from msrubber.control.strategies import make_strategy
     from msrubber.roads import random_road
-    from msrubber.simulation import Simulation
+    from msrubber.simulation import VehicleSimulation
 
     road = random_road(seed=5, duration=3.0)
-    sim = Simulation(make_strategy("skyhook"), road)
+    sim = VehicleSimulation("quarter", make_strategy("skyhook"), road)
     res = sim.run()
     dt = road.dt
     ref = weighted_acceleration(res.body_acceleration, dt, method="scipy")
-    car = res.meta["car"]
+    car = res.to_dict()["car"]
+    sd, td = res.suspension_deflection[:, 0], res.tire_deflection[:, 0]
     expected = {
         "body_acceleration": np.sqrt(np.mean(res.body_acceleration**2)),
-        "suspension_deflection": np.sqrt(np.mean(res.suspension_deflection**2)),
-        "tire_deflection": np.sqrt(np.mean(res.tire_deflection**2)),
+        "suspension_deflection": np.sqrt(np.mean(sd**2)),
+        "tire_deflection": np.sqrt(np.mean(td**2)),
         "weighted_body_acceleration": np.sqrt(np.mean(ref**2)),
-        "dynamic_tire_load": dynamic_tire_load(res.tire_deflection, car["k_t"], car["m_s"], car["m_t"]),
+        "dynamic_tire_load": dynamic_tire_load(td, car["k_t"], car["m_s"], car["m_t"]),
         "peak_body_acceleration": np.max(np.abs(res.body_acceleration)),
         "vdv": np.sum(ref**4 * dt) ** 0.25,
         "coil_energy_J": 4.0 * np.sum((res.field_T[1:] / 0.25) ** 2) * dt,  # R = 4 ohm, 0.25 T/A
@@ -161,4 +162,4 @@ def test_run_metrics_equal_the_definitions():
     for key, value in expected.items():
         assert res.metrics[key] == pytest.approx(float(value), rel=1e-12), key
     # Monte Carlo's path (no time series) gives the same numbers
-    assert sim.measure() == pytest.approx(res.metrics, rel=1e-14)
+    assert sim.measure() == pytest.approx(res.measure(), rel=1e-14)

@@ -19,7 +19,7 @@ from msrubber.control.laws import LAWS, Law, LawSpec, law, register_law, unregis
 from msrubber.control.strategies import ALL_STRATEGIES, make_strategy
 from msrubber.exceptions import ParameterError
 from msrubber.roads import bump_road
-from msrubber.simulation import Simulation, VehicleSimulation
+from msrubber.simulation import VehicleSimulation
 
 
 @pytest.fixture
@@ -49,7 +49,7 @@ def test_a_registered_law_runs_through_simulate_and_montecarlo(mid_field, tmp_pa
     rows = list(csv.DictReader(out.read_text().splitlines()))
     assert {float(r["field_T"]) for r in rows} == {0.415}  # (0 + 0.83) / 2, held from the start
     # the quarter car with that law equals a constant field of 0.415 T given as a strategy object
-    ref = Simulation(make_strategy("passive-on", passive_field=0.415), bump_road(duration=1.0)).run()
+    ref = VehicleSimulation("quarter", make_strategy("passive-on", passive_field=0.415), bump_road(duration=1.0)).run()
     assert d["rms"]["body_acceleration"] == pytest.approx(ref.rms["body_acceleration"], rel=1e-12)
     for vehicle in ("quarter", "half"):
         mc = json.loads(_run("montecarlo", "--vehicle", vehicle, "--strategies", "mid-field,half-skyhook,passive-off",
@@ -63,10 +63,26 @@ def test_a_registered_desired_force_law_is_its_gain(mid_field):
     a = VehicleSimulation("half", "half-skyhook", road, c_sky=3000.0).run()
     b = VehicleSimulation("half", "skyhook-continuous", road, c_sky=1500.0).run()
     np.testing.assert_array_equal(a.field_T, b.field_T)
-    q = Simulation(make_strategy("half-skyhook", c_sky=3000.0), road).run()
-    r = Simulation(make_strategy("skyhook-continuous", c_sky=1500.0), road).run()
+    q = VehicleSimulation("quarter", make_strategy("half-skyhook", c_sky=3000.0), road).run()
+    r = VehicleSimulation("quarter", make_strategy("skyhook-continuous", c_sky=1500.0), road).run()
     np.testing.assert_array_equal(q.field_T, r.field_T)
     assert np.ptp(q.field_T) > 0.1  # the law does switch the field
+
+
+def test_a_registered_law_on_the_hinf_gain_gets_the_gain_option():
+    """A law marked ``hinf_gain`` reads ``--gain`` like hinf does (no front end names hinf or active): the
+    H-infinity force at half the gain is hinf with the halved gain given as numbers."""
+    register_law(LawSpec("half-hinf", Law.SEMI_ACTIVE_FORCE, "hinf at half its gain",
+                         measure=("tire-deflection", "body-velocity"),
+                         gain=lambda c: tuple(0.5 * np.asarray(c.gain, dtype=float)), hinf_gain=True))
+    try:
+        a = json.loads(_run("simulate", "--strategy", "half-hinf", "--gain", "4000,3000", "--duration", "1.0",
+                            "--json"))
+        b = json.loads(_run("simulate", "--strategy", "hinf", "--gain", "2000,1500", "--duration", "1.0", "--json"))
+        assert a["K"] == [4000.0, 3000.0]
+        assert a["rms"] == b["rms"]
+    finally:
+        unregister_law("half-hinf")
 
 
 def test_the_table_refuses_what_it_cannot_run():

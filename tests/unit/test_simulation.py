@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,7 +13,7 @@ from msrubber import ConvergenceError, InputError, MSRubber, get_parameter_set
 from msrubber.control.strategies import ActiveForce, ConstantField, paper_strategy
 from msrubber.integrators import solve_newmark
 from msrubber.roads import ISO8608_CLASSES, RoadProfile, bump_road, iso8608_gq, random_road, road_from_csv, road_psd
-from msrubber.simulation import IntegratorOptions, Simulation
+from msrubber.simulation import IntegratorOptions, VehicleSimulation
 from msrubber.vehicle import WANG2021_DEVICE, WANG2021_QUARTER_CAR
 
 CAR = WANG2021_QUARTER_CAR
@@ -111,10 +112,10 @@ def _linear_quarter_car_lsim(road: RoadProfile, ks, cs, K=(0.0, 0.0)):
 
 def _lsim_errors(K, make_road, dt):
     road = make_road(dt)
-    res = Simulation(ActiveForce(K), road).run()
+    res = VehicleSimulation("quarter", ActiveForce(K), road).run()
     y = _linear_quarter_car_lsim(road, 10100.0, 200.0, K)
-    return np.array([np.sqrt(np.mean((getattr(res, m) - y[:, i]) ** 2)) / np.sqrt(np.mean(y[:, i] ** 2))
-                     for i, m in enumerate(("body_acceleration", "suspension_deflection", "tire_deflection"))])
+    got = (res.body_acceleration, res.suspension_deflection[:, 0], res.tire_deflection[:, 0])
+    return np.array([np.sqrt(np.mean((g - y[:, i]) ** 2)) / np.sqrt(np.mean(y[:, i] ** 2)) for i, g in enumerate(got)])
 
 
 @pytest.mark.parametrize("K", [(0.0, 0.0), PAPER_K])
@@ -167,62 +168,62 @@ def _independent_passive(field, road, material):
 def test_passive_agrees_with_independent_implementation(field):
     road = bump_road(duration=0.6)
     material = MSRubber(get_parameter_set("wang2021-round3"))
-    res = Simulation(ConstantField(field), road, material=material,
+    res = VehicleSimulation("quarter", ConstantField(field), road, material=material,
                      integrator=IntegratorOptions(newton_tol=1e-6)).run()
     ind = _independent_passive(field, road, material)
     x_ind = ind.q[:, 1]
     acc_ind = ind.a[:, 0] + ind.a[:, 1]
-    assert np.max(np.abs(res.suspension_deflection - x_ind)) < 1e-6 * np.max(np.abs(x_ind)) + 1e-9
+    assert np.max(np.abs(res.suspension_deflection[:, 0] - x_ind)) < 1e-6 * np.max(np.abs(x_ind)) + 1e-9
     assert np.max(np.abs(res.body_acceleration - acc_ind)) < 1e-5 * np.max(np.abs(acc_ind)) + 1e-9
 
 
 def test_rubber_acts_between_body_and_wheel():
     """Eq. (37) corrected: the device force brakes the relative motion (body and wheel opposite)."""
     road = bump_road(duration=1.0)
-    on = Simulation(ConstantField(0.83), road).run()
+    on = VehicleSimulation("quarter", ConstantField(0.83), road).run()
     # the body feels -(k_p x + c_s x' + F_r): the device force restores the deflection
-    x = on.suspension_deflection
+    x, force, tire = on.suspension_deflection[:, 0], on.device_force[:, 0], on.tire_deflection[:, 0]
     xd = np.gradient(x, road.dt)
-    body = -(WANG2021_DEVICE.parallel_stiffness * x + WANG2021_DEVICE.damping * xd + on.rubber_force) / CAR.m_s
+    body = -(WANG2021_DEVICE.parallel_stiffness * x + WANG2021_DEVICE.damping * xd + force) / CAR.m_s
     assert np.max(np.abs(body[2:-2] - on.body_acceleration[2:-2])) < 0.01 * np.max(np.abs(on.body_acceleration))
-    assert np.corrcoef(on.rubber_force[1:], x[1:])[0, 1] > 0.9  # a spring-like force, not an anti-spring
+    assert np.corrcoef(force[1:], x[1:])[0, 1] > 0.9  # a spring-like force, not an anti-spring
     # momentum: m_s a_s + m_t a_t = k_t (z_g - z_t), whatever the suspension force
-    a_t = np.gradient(np.gradient(on.tire_deflection + on.road_m, road.dt), road.dt)
+    a_t = np.gradient(np.gradient(tire + on.road_m[:, 0], road.dt), road.dt)
     lhs = CAR.m_s * on.body_acceleration[2:-2] + CAR.m_t * a_t[2:-2]
-    rhs = -CAR.k_t * on.tire_deflection[2:-2]
+    rhs = -CAR.k_t * tire[2:-2]
     assert np.max(np.abs(lhs - rhs)) < 0.02 * np.max(np.abs(rhs))
 
 
 def test_paper_strategies_run_and_semi_active_stays_in_range():
     road = random_road(seed=0, duration=1.0)
     for name in ("passive-on", "passive-off", "skyhook", "hinf", "active"):
-        r = Simulation(paper_strategy(name), road).run()
+        r = VehicleSimulation("quarter", paper_strategy(name), road).run()
         assert all(np.isfinite(v) for v in r.rms.values())
         if name != "active":
             assert np.all((r.field_T >= 0) & (r.field_T <= 0.83))
-    sky = Simulation(paper_strategy("skyhook"), road).run()
+    sky = VehicleSimulation("quarter", paper_strategy("skyhook"), road).run()
     assert set(np.unique(sky.field_T[1:])) <= {0.0, 0.83}
 
 
 def test_same_inputs_same_numbers():
     road = random_road(seed=7, duration=1.0)
-    a = Simulation(paper_strategy("hinf"), road).run()
-    b = Simulation(paper_strategy("hinf"), road).run()
+    a = VehicleSimulation("quarter", paper_strategy("hinf"), road).run()
+    b = VehicleSimulation("quarter", paper_strategy("hinf"), road).run()
     assert np.array_equal(a.body_acceleration, b.body_acceleration)
 
 
 def test_fd_and_analytic_tangent_agree():
     road = bump_road(duration=1.0)
-    a = Simulation(paper_strategy("hinf"), road).run()
-    b = Simulation(paper_strategy("hinf"), road, integrator=IntegratorOptions(tangent="fd")).run()
+    a = VehicleSimulation("quarter", paper_strategy("hinf"), road).run()
+    b = VehicleSimulation("quarter", paper_strategy("hinf"), road, integrator=IntegratorOptions(tangent="fd")).run()
     for m in a.rms:
         assert a.rms[m] == pytest.approx(b.rms[m], rel=1e-4)
 
 
 def test_paper_start_option_changes_little():
     road = bump_road(duration=2.0)
-    a = Simulation(paper_strategy("passive-off"), road).run()
-    b = Simulation(paper_strategy("passive-off"), road, integrator=IntegratorOptions(paper_start=True)).run()
+    a = VehicleSimulation("quarter", paper_strategy("passive-off"), road).run()
+    b = VehicleSimulation("quarter", paper_strategy("passive-off"), road, integrator=IntegratorOptions(paper_start=True)).run()
     for m in a.rms:
         assert a.rms[m] == pytest.approx(b.rms[m], rel=2e-2)
 
@@ -230,7 +231,7 @@ def test_paper_start_option_changes_little():
 def test_newton_failure_raises_with_time():
     road = bump_road(duration=0.5)
     with pytest.raises(ConvergenceError, match=r"t = .* s .*residual"):
-        Simulation(paper_strategy("passive-on"), road, integrator=IntegratorOptions(newton_max=1, newton_tol=1e-12)).run()
+        VehicleSimulation("quarter", paper_strategy("passive-on"), road, integrator=IntegratorOptions(newton_max=1, newton_tol=1e-12)).run()
 
 
 @pytest.mark.parametrize("kwargs", [dict(newton_tol=0), dict(newton_max=0), dict(tangent="x")])
@@ -264,3 +265,37 @@ def test_safeguarded_newton_converges_where_newton_cycles():
     assert safeguarded_step(1.0, 2.0, 0.25, -9.0, 0.0, math.inf) == (0.25, 0.0, 1.0)
     assert safeguarded_step(1.0, 2.0, -3.0, -9.0, 0.0, math.inf) == (0.5, 0.0, 1.0)
     assert safeguarded_step(1.0, -2.0, math.nan, 7.0, -math.inf, math.inf) == (7.0, 1.0, math.inf)
+
+
+def test_deprecated_quarter_car_front_end_is_the_vehicle_simulation():
+    """``Simulation`` (kept for one release) builds the one-corner vehicle of the one front end: the same
+    numbers, bit for bit, as the built-in quarter car; under the active law its car's c_s is the damper."""
+    from msrubber.simulation import Simulation, SimulationResult, VehicleResult
+
+    road = random_road(seed=2, duration=0.5)
+    for strat in (paper_strategy("hinf"), paper_strategy("active")):
+        old = Simulation(strat, road).run()
+        new = VehicleSimulation("quarter", strat, road).run()
+        assert isinstance(old, VehicleResult) and SimulationResult is VehicleResult
+        assert np.array_equal(old.q, new.q) and np.array_equal(old.field_T, new.field_T)
+    stiff = Simulation(paper_strategy("active"), road, car=dataclasses.replace(CAR, c_s=2000.0)).run()
+    assert stiff.model.C[0, 0] == pytest.approx(2000.0)
+
+
+def test_a_strategy_object_needs_a_one_device_vehicle():
+    with pytest.raises(InputError, match="one-device vehicle"):
+        VehicleSimulation("half", paper_strategy("hinf"), bump_road(duration=0.2))
+
+
+def test_a_changed_simulation_is_rebuilt_not_served_from_its_cache():
+    """The engine's arguments are built once per simulation and step, and again when a field changes."""
+    from msrubber.vehicle.actuator import FieldActuator
+
+    road = bump_road(duration=0.5)
+    sim = VehicleSimulation("quarter", paper_strategy("skyhook"), road)
+    first = sim.measure()
+    sim.actuator = FieldActuator(tau_B=0.05)
+    lagged = sim.measure()
+    assert lagged == VehicleSimulation("quarter", paper_strategy("skyhook"), road,
+                                       actuator=FieldActuator(tau_B=0.05)).measure()
+    assert lagged["body_acceleration"] != first["body_acceleration"]

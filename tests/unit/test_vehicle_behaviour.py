@@ -24,9 +24,11 @@ from msrubber.roads import bump_road, random_road, random_road_pair
 from msrubber.vehicle.actuator import FieldActuator
 from msrubber.vehicle.device import EQ30_MODULUS
 from msrubber.vehicle.model import full_vehicle, half_vehicle, quarter_vehicle
-from msrubber.simulation.vehicle import PAPER_K, VehicleSimulation, road_inputs, track_width
+from msrubber.simulation.vehicle import VehicleSimulation, road_inputs, track_width
 
 G = 9.80665  # standard gravity [m/s^2]
+
+PAPER_K = (8945.9, 2952.2)  # Wang et al. (2021), Sec. 3.2: the published gain on (tire deflection, body velocity)
 
 #: a half car whose axles differ: a heavier rear, different devices (layers, stacks, area, springs)
 FRONT = {"wheel_mass": 40.0, "tire_stiffness": 2.0e5,
@@ -87,7 +89,7 @@ def test_device_force_is_the_material_model_of_each_device(strategy):
     material = MSRubber(get_parameter_set(DEFAULT_MAXWELL))
     dt = res.dt
     for i, dev in enumerate(mdl.devices):
-        strain = res.suspension_deflection(i) / (dev.layers // dev.stacks * dev.layer_thickness)
+        strain = res.suspension_deflection[:, i] / (dev.layers // dev.stacks * dev.layer_thickness)
         stress, _ = material.simulate(strain[1:], res.field_T[1:, i], dt)
         force = dev.stacks * dev.layer_area * stress
         scale = float(np.max(np.abs(force)))
@@ -99,7 +101,7 @@ def _sensors_at_previous_step(res, i):
     """(tire deflection, body velocity above the corner, wheel velocity) of corner i at k - 1."""
     mdl = res.model
     wheel = int(np.argmax(mdl.T[i]))
-    tire = res.tire_deflection(i)
+    tire = res.tire_deflection[:, i]
     vbody = res.v @ mdl.body_rows[i]
     vwheel = res.v[:, wheel]
     return tire[:-1], vbody[:-1], vwheel[:-1]
@@ -244,7 +246,7 @@ def test_dynamic_tire_load_of_each_corner_is_over_its_own_static_load():
     np.testing.assert_allclose(mdl.static_load, loads, rtol=1e-12)
     res = VehicleSimulation(mdl, "skyhook", bump(1.0), speed=20.0).run()
     for i, name in enumerate(("front", "rear")):
-        td = res.tire_deflection(i)
+        td = res.tire_deflection[:, i]
         expected = float(np.sqrt(np.mean((mdl.k_tire[i] * td / loads[i]) ** 2)))
         assert res.metrics["corners"][name]["rms"]["dynamic_tire_load"] == pytest.approx(expected, rel=1e-12)
 
@@ -406,11 +408,11 @@ def test_eq39_start_reaches_the_general_kernel(strategy):
     """``paper_start`` (Eq. 39's start acceleration) through the general kernel on the quarter car equals the
     quarter-car kernel's (both converged tightly), and differs from the default start."""
     from msrubber.control.strategies import make_strategy
-    from msrubber.simulation import IntegratorOptions, Simulation
+    from msrubber.simulation import IntegratorOptions, VehicleSimulation
 
     road = bump_road(duration=1.0)
     opts = IntegratorOptions(newton_tol=1e-7, newton_max=80, paper_start=True)
-    a = Simulation(make_strategy(strategy), road, integrator=opts).run()
+    a = VehicleSimulation("quarter", make_strategy(strategy), road, integrator=opts).run()
     b = VehicleSimulation("quarter", strategy, road, integrator=opts).run()
     np.testing.assert_allclose(b.body_acceleration, a.body_acceleration, rtol=0,
                                atol=1e-7 * float(np.max(np.abs(a.body_acceleration))))
@@ -422,12 +424,12 @@ def test_eq39_start_reaches_the_general_kernel(strategy):
 def test_finite_difference_tangent_reaches_the_quarter_car():
     """The same for the quarter car's own front end (``Simulation``)."""
     from msrubber.control.strategies import make_strategy
-    from msrubber.simulation import IntegratorOptions, Simulation
+    from msrubber.simulation import IntegratorOptions, VehicleSimulation
 
     road = random_road(seed=6, duration=1.5)
     tight = dict(newton_tol=1e-7, newton_max=80)
-    a = Simulation(make_strategy("skyhook"), road, integrator=IntegratorOptions(**tight)).run()
-    b = Simulation(make_strategy("skyhook"), road, integrator=IntegratorOptions(tangent="fd", **tight)).run()
+    a = VehicleSimulation("quarter", make_strategy("skyhook"), road, integrator=IntegratorOptions(**tight)).run()
+    b = VehicleSimulation("quarter", make_strategy("skyhook"), road, integrator=IntegratorOptions(tangent="fd", **tight)).run()
     np.testing.assert_allclose(b.suspension_deflection, a.suspension_deflection, rtol=0,
                                atol=1e-6 * float(np.max(np.abs(a.suspension_deflection))))
     assert not np.array_equal(b.suspension_deflection, a.suspension_deflection)

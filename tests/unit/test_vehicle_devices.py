@@ -261,7 +261,7 @@ def test_a_study_identifies_an_mr_damper_from_rig_records_and_runs_it_in_the_car
     """``[device] model = "bouc-wen"`` with records: the damper is fitted (then cached), put at every corner,
     and the strategies run with it; its simulation equals VehicleSimulation of the same car built by hand
     from the fitted parameters. Errors name the key."""
-    from msrubber.study.build import build_road
+    from msrubber.scenario import build_road
     from msrubber.study.pipeline import run_study
     from msrubber.study.spec import StudyError, parse_study
 

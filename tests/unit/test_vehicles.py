@@ -12,10 +12,10 @@ from scipy import signal
 from msrubber import MSRubber, MSRubberParameters, ParameterError
 from msrubber.control.strategies import make_strategy
 from msrubber.roads import bump_road, random_road, random_road_pair, track_coherence
-from msrubber.simulation import IntegratorOptions, Simulation
+from msrubber.simulation import IntegratorOptions, VehicleSimulation
 from msrubber.vehicle import WANG2021_DEVICE
 from msrubber.vehicle.model import builtin_vehicle, full_vehicle, half_vehicle, load_vehicle, quarter_vehicle
-from msrubber.simulation.vehicle import VehicleSimulation, road_inputs
+from msrubber.simulation.vehicle import road_inputs
 
 TIGHT = IntegratorOptions(newton_tol=1e-7, newton_max=80)
 
@@ -23,14 +23,14 @@ TIGHT = IntegratorOptions(newton_tol=1e-7, newton_max=80)
 @pytest.mark.parametrize("strategy", ["passive-on", "passive-off", "skyhook", "hinf", "active", "skyhook-continuous"])
 @pytest.mark.parametrize("road", ["bump", "random"])
 def test_general_kernel_reproduces_the_quarter_car(strategy, road):
-    """The quarter car through the general kernel equals the condensed quarter-car kernel (relative 1e-9,
-    both converged tightly)."""
+    """The quarter car's strategy object (its gain row over the extended state of Eq. 26) equals the named
+    law on the vehicle's own sensor rows (relative 1e-8, both converged tightly)."""
     rd = bump_road(duration=2.0) if road == "bump" else random_road(seed=4, duration=2.0)
-    a = Simulation(make_strategy(strategy), rd, integrator=TIGHT).run()
+    a = VehicleSimulation("quarter", make_strategy(strategy), rd, integrator=TIGHT).run()
     b = VehicleSimulation("quarter", strategy, rd, integrator=TIGHT).run()
     scale = np.max(np.abs(a.body_acceleration))
     assert np.max(np.abs(a.body_acceleration - b.body_acceleration)) <= 1e-8 * scale
-    assert np.max(np.abs(a.suspension_deflection - b.suspension_deflection(0))) <= 1e-8 * np.max(np.abs(a.suspension_deflection))
+    assert np.max(np.abs(a.suspension_deflection - b.suspension_deflection)) <= 1e-8 * np.max(np.abs(a.suspension_deflection))
     assert b.metrics["body_acceleration"] == pytest.approx(a.rms["body_acceleration"], rel=1e-9)
 
 
@@ -47,9 +47,9 @@ def test_symmetric_half_car_is_two_quarter_cars():
     for corner, i in res.corners.items():
         rd_i = type(road)(road.time_s, zg[:, i], "file")
         q = VehicleSimulation(quarter, "skyhook", rd_i, integrator=TIGHT).run()
-        assert np.allclose(res.suspension_deflection(i), q.suspension_deflection(0), rtol=0, atol=1e-9), corner
+        assert np.allclose(res.suspension_deflection[:, i], q.suspension_deflection[:, 0], rtol=0, atol=1e-9), corner
         # the on-off decisions agree once the corner moves (at rest, velocity times deflection is rounding)
-        moving = np.abs(q.suspension_deflection(0)) > 1e-6
+        moving = np.abs(q.suspension_deflection[:, 0]) > 1e-6
         assert moving.sum() > 100
         assert np.mean(res.field_T[moving, i] != q.field_T[moving, 0]) < 0.01, corner
 
@@ -62,7 +62,7 @@ def test_full_car_on_identical_tracks_is_the_half_car(strategy):
     assert np.allclose(full.body_acceleration, half.body_acceleration, rtol=0, atol=1e-9)
     assert np.allclose(full.pitch_acceleration, half.pitch_acceleration, rtol=0, atol=1e-9)
     assert np.max(np.abs(full.roll_acceleration)) < 1e-9
-    assert np.allclose(full.suspension_deflection(0), half.suspension_deflection(0), atol=1e-12)
+    assert np.allclose(full.suspension_deflection[:, 0], half.suspension_deflection[:, 0], atol=1e-12)
 
 
 def _linear_material():
@@ -237,8 +237,8 @@ def test_strategies_per_device_by_name():
     for corner, strategy in (("front", "hinf"), ("rear", "passive-on")):
         i = res.corners[corner]
         q = VehicleSimulation(quarter, strategy, type(road)(road.time_s, zg[:, i], "file"), integrator=TIGHT).run()
-        scale = np.max(np.abs(q.suspension_deflection(0)))
-        assert np.max(np.abs(res.suspension_deflection(i) - q.suspension_deflection(0))) <= 1e-9 * scale, corner
+        scale = np.max(np.abs(q.suspension_deflection[:, 0]))
+        assert np.max(np.abs(res.suspension_deflection[:, i] - q.suspension_deflection[:, 0])) <= 1e-9 * scale, corner
         assert np.allclose(res.field_T[:, i], q.field_T[:, 0], rtol=0, atol=1e-7), corner
 
 

@@ -124,7 +124,7 @@ def _quiet_option(f):
 
 
 def _load_params(params: str | None, model: str):
-    from ..study.build import resolve_parameters
+    from ..scenario import resolve_parameters
 
     return resolve_parameters(params, model)
 
@@ -201,7 +201,6 @@ def _inverse_model_options(f):
     return f
 
 
-PAPER_HINF_K = wang2021.HINF_K  # Wang et al. (2021), Sec. 3.2, for alpha = 4, beta = 10
 
 
 def _road_options(f):
@@ -221,7 +220,7 @@ def _road_options(f):
 
 def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=False):
     from ..roads import iso8608_gq, road_from_csv
-    from ..study.build import paper_bump, paper_random_road
+    from ..scenario import paper_bump, paper_random_road
 
     if road_class and gq is not None:
         raise click.UsageError("give either --class or --gq, not both")
@@ -238,9 +237,9 @@ def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=Fal
 
 def _gain(gain: str, seed: int):
     if gain == "paper":
-        return PAPER_HINF_K
+        return wang2021.HINF_K
     if gain in ("design", "decentralised", "lmi"):  # one device: decentralised is the full design
-        from ..study.build import design_gain
+        from ..scenario import design_gain
 
         return tuple(np.ravel(design_gain("quarter", "lmi" if gain == "lmi" else "design", seed=seed).K))
     vals = FLOATS.convert(gain, None, None)
@@ -309,9 +308,9 @@ def _vehicle_gain(gain, seed, model):
     centralised design for the vehicle plant, or a decentralised one (each device on its own corner's tire
     deflection and body velocity); designs are bounded at 1e5 in plant units (docs V2)."""
     if gain == "paper":
-        return PAPER_HINF_K
+        return wang2021.HINF_K
     if gain in ("design", "decentralised", "lmi"):
-        from ..study.build import design_gain
+        from ..scenario import design_gain
 
         return np.ravel(design_gain(model, gain, seed=seed).K).tolist()
     vals = FLOATS.convert(gain, None, None)

@@ -6,9 +6,10 @@ import math
 
 import click
 
+from ..parameter_sets import wang2021
 from ._base import (
     cli, _emit_json, _gain, _inverse_model_options, _inverse_options, LawChoice, _load_params, _ms_rubber_device,
-    _out_dir, _out_file, PAPER_HINF_K, Quantity, TIME_STEP,
+    _out_dir, _out_file, Quantity, TIME_STEP,
 )
 
 
@@ -73,7 +74,7 @@ def _mount_law(strategy, gain, constants, force_mode, predictor, opts, seed=0):
     from ..control.laws import LawConstants
     from ..export.c_library import MountLaw
 
-    K = _gain(gain, seed) if strategy == "hinf" else PAPER_HINF_K
+    K = _gain(gain, seed) if strategy == "hinf" else wang2021.HINF_K
     c = LawConstants(float(opts.B_lower), float(opts.B_upper), tuple(K), **constants)
     law = MountLaw(strategy, c, force_mode, predictor)
     law.arrays(opts)  # an unknown or whole-vehicle strategy is refused now

@@ -5,7 +5,8 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from ._base import cli, _emit_json, FLOATS, _out_file, PAPER_HINF_K, Quantity, SEED
+from ..parameter_sets import wang2021
+from ._base import cli, _emit_json, FLOATS, _out_file, Quantity, SEED
 
 
 @cli.command()
@@ -89,7 +90,7 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
         extra["measured"] = list(names)
         extra["alpha"], extra["beta"] = alpha, beta
         if len(names) == 2:
-            pk = closed_loop_hinf_norm(plant, np.array([PAPER_HINF_K])).norm
+            pk = closed_loop_hinf_norm(plant, np.array([wang2021.HINF_K])).norm
             extra["paper_K_norm"] = pk if np.isfinite(pk) else None  # null: the published K is unstable here
     if plot or csv_out:
         from ..control import closed_loop_frequency_response
@@ -134,6 +135,6 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
     click.echo(f"LMI coordinate descent: bound {design.lmi_gamma:.6g} after {design.iterations} iterations "
                f"(exact norm of its gain {design.lmi_exact_gamma:.6g}); refinement improved: {design.refined}")
     if extra.get("paper_K_norm") is not None:
-        click.echo(f"published K = {list(PAPER_HINF_K)}: exact norm {extra['paper_K_norm']:.6g} (paper reports 8.441)")
+        click.echo(f"published K = {list(wang2021.HINF_K)}: exact norm {extra['paper_K_norm']:.6g} (paper reports 8.441)")
     for note in design.notes:
         click.echo(f"note: {note}")

@@ -5,10 +5,11 @@ from __future__ import annotations
 import click
 import numpy as np
 
+from ..control.laws import uses_hinf_gain
 from ..parameter_sets import wang2021
 from ._base import (
     _build_road, cli, _device_strategies, _emit_json, _gain, LawChoice, _load_params, _out_dir, _out_file,
-    PAPER_HINF_K, Quantity, _quiet_option, _road_options, SEED, _vehicle_gain, _vehicle_options,
+    Quantity, _quiet_option, _road_options, SEED, _vehicle_gain, _vehicle_options,
 )
 
 
@@ -77,7 +78,8 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     from ..materials import MSRubber
     from ..roads import iso8608_gq, random_road_pair, road_from_csv
     from ..vehicle.model import load_vehicle
-    from ..simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
+    from ..simulation.vehicle import track_width, vehicle_lqr_gain
+    from ..scenario import ControlSetup, build_simulation
 
     model = load_vehicle(vehicle)
     if road_kind == "bump":
@@ -98,13 +100,12 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
         g = iso8608_gq(road_class) if road_class else (wang2021.RANDOM_ROAD["gq"] if gq is None else gq)
         rd, right = random_road_pair(g, speed, float(rd.time_s[-1]), rd.dt, seed, tracks, track_width=track_width(model))
     used = {strategy, *(per_device or {}).values()}
-    K = _vehicle_gain(gain, seed, model) if used & {"hinf", "active"} else None
+    K = _vehicle_gain(gain, seed, model) if uses_hinf_gain(used) else None
     lqr = vehicle_lqr_gain(model) if "lqr" in used else None
-    sim = VehicleSimulation(model, strategy, rd, speed=speed, right_road=right,
-                            material=MSRubber(_load_params(params, "maxwell")), gain=K, lqr_gain=lqr,
-                            force_mode=force_mode, inverse_method=inverse_method, integrator=integ, actuator=actuator,
-                            seat=(0.0, 0.0) if seat is None else seat, device_strategies=per_device or None)
-    res = sim.run()
+    setup = ControlSetup(K=K, lqr_K=lqr, force_mode=force_mode, inverse_method=inverse_method, actuator=actuator,
+                         seat=(0.0, 0.0) if seat is None else seat, device_strategies=per_device or None)
+    res = build_simulation(strategy, rd, material=MSRubber(_load_params(params, "maxwell")), vehicle=model,
+                           setup=setup, speed=speed, right=right, integrator=integ).run()
     if out:
         res.to_csv(out)
     if plot:
@@ -169,9 +170,9 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
              device_strategy, detrend, as_json):
     """Simulate a car with MS-rubber suspensions (Newmark-beta with Newton, Sec. 4.1): the paper's quarter
     car by default, or a half or full car (--vehicle), each device under the strategy at its corner."""
-    from ..control.strategies import make_strategy
     from ..materials import MSRubber
-    from ..simulation import IntegratorOptions, Simulation
+    from ..simulation import IntegratorOptions
+    from ..scenario import ControlSetup, build_simulation, lqr_gain_for
     from ..vehicle.actuator import FieldActuator
 
     actuator = FieldActuator(tau_B=tau_b, slew_rate=slew_rate)
@@ -184,15 +185,11 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
                           inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, device_strategy,
                           detrend)
         return
-    K = _gain(gain, seed) if strategy in ("hinf", "active") else PAPER_HINF_K
-    lqr = None
-    if strategy == "lqr":
-        from ..experiments.montecarlo import default_lqr_gain
-
-        lqr = default_lqr_gain()
-    strat = make_strategy(strategy, K=K, force_mode=force_mode, lqr_gain=lqr)
-    res = Simulation(strat, rd, material=MSRubber(_load_params(params, "maxwell")), inverse_method=inverse_method,
-                     integrator=integ, actuator=actuator).run()
+    K = _gain(gain, seed) if uses_hinf_gain(strategy) else wang2021.HINF_K
+    setup = ControlSetup(K=K, lqr_K=lqr_gain_for() if strategy == "lqr" else None, force_mode=force_mode,
+                         inverse_method=inverse_method, actuator=actuator)
+    res = build_simulation(strategy, rd, material=MSRubber(_load_params(params, "maxwell")), setup=setup,
+                           integrator=integ).run()
     if out:
         res.to_csv(out)
     if plot:
@@ -200,7 +197,7 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
 
         plot_responses({strategy: res}, plot, title=f"{strategy} on {rd.kind}: {rd.description}")
     d = res.to_dict()
-    if strategy in ("hinf", "active"):
+    if uses_hinf_gain(strategy):
         d["K"] = list(K)
     if as_json:
         _emit_json(d)

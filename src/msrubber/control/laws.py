@@ -23,7 +23,7 @@ from ..exceptions import ParameterError
 from ..parameter_sets import wang2021
 
 __all__ = ["Law", "LawSpec", "LawConstants", "Tunable", "LAWS", "register_law", "unregister_law", "law", "law_names",
-           "corner_law", "paper_law_names", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
+           "corner_law", "paper_law_names", "uses_hinf_gain", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
 
 #: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
 #: gain's body-velocity term, 2952 N s/m) and of the hybrid law's share [-]
@@ -127,6 +127,9 @@ class LawSpec:
         corner on :attr:`measure`.
     paper : bool
         One of the five strategies of Wang et al. (2021), Sec. 4.
+    hinf_gain : bool
+        The law's gain is the H-infinity gain (``LawConstants.gain``): the front ends give it the published
+        or a designed gain (``--gain``), and tuning's weights alpha and beta redesign it.
     tunables : callable, optional
         ``tunables(B_lower, B_upper) -> tuple of Tunable``: the constants that ``msrubber tune`` and
         ``explore`` search, with their bounds, for a field range [T] (none by default).
@@ -143,6 +146,7 @@ class LawSpec:
     full_state: bool = False
     paper: bool = False
     tunables: Callable | None = None
+    hinf_gain: bool = False
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or self.name != self.name.strip().lower() or " " in self.name:
@@ -189,6 +193,11 @@ def register_law(spec: LawSpec, replace: bool = False) -> LawSpec:
         raise ParameterError(f"a law named {spec.name!r} exists; pass replace=True to replace it")
     LAWS[spec.name] = spec
     return spec
+
+
+def uses_hinf_gain(names) -> bool:
+    """Whether any of the laws ``names`` runs on the H-infinity gain (:attr:`LawSpec.hinf_gain`)."""
+    return any(n in LAWS and LAWS[n].hinf_gain for n in ([names] if isinstance(names, str) else names))
 
 
 def unregister_law(name: str) -> None:
@@ -265,7 +274,7 @@ def _upper_or(value):
 
 def _hinf_gain(c: LawConstants):
     if c.gain is None:
-        raise ParameterError("the hinf and active laws need a gain (the caller gives the published one)")
+        raise ParameterError("the laws on the H-infinity gain need one (the caller gives the published one)")
     return c.gain
 
 
@@ -299,9 +308,9 @@ for _spec in (
             field=_upper_or("skyhook_field"), constants=("skyhook_field",), paper=True,
             tunables=lambda lo, hi: (Tunable("field_on_T", "T", lo, hi, hi, "the 'on' field of the on-off skyhook"),)),
     LawSpec("hinf", Law.SEMI_ACTIVE_FORCE, "H-infinity static output feedback through the inverse model (Fig. 9)",
-            measure=_TD_BV, gain=_hinf_gain, paper=True, tunables=_weights),
+            measure=_TD_BV, gain=_hinf_gain, paper=True, tunables=_weights, hinf_gain=True),
     LawSpec("active", Law.ACTIVE, "the ideal active suspension u = K y on the linearised rubber (Eq. 30)",
-            measure=_TD_BV, gain=_hinf_gain, whole_vehicle=True, paper=True, tunables=_weights),
+            measure=_TD_BV, gain=_hinf_gain, whole_vehicle=True, paper=True, tunables=_weights, hinf_gain=True),
     LawSpec("skyhook-continuous", Law.SEMI_ACTIVE_FORCE, "continuous skyhook u = c_sky dz_s/dt",
             measure=("body-velocity",), gain=lambda c: (c.c_sky,), constants=("c_sky",),
             tunables=lambda lo, hi: (_SKY,)),

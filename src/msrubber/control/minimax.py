@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import minimize
 
 __all__ = ["frequency_peaks", "minimax_sqp"]
 
@@ -244,7 +245,6 @@ def _qp_simplex(F: np.ndarray, G: np.ndarray, H: np.ndarray) -> np.ndarray:
     lam = _active_set_simplex(M, F)
     if lam is not None:
         return lam
-    from scipy.optimize import minimize
 
     lam0 = np.zeros(m)
     lam0[int(np.argmax(F))] = 1.0

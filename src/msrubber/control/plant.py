@@ -21,7 +21,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._io import read_json
 from ..exceptions import DimensionError, InputError, SolverError
+from .norms import hinf_norm
 
 __all__ = ["LTIPlant", "ClosedLoopNorm", "closed_loop_matrices", "closed_loop_hinf_norm", "closed_loop_frequency_response",
            "load_plant"]
@@ -104,7 +106,6 @@ class LTIPlant:
 
 def load_plant(path: str | os.PathLike[str]) -> LTIPlant:
     """Read a plant JSON file with the matrices ``A, Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw`` as nested lists."""
-    from .._io import read_json
 
     p = Path(path)
     data = read_json(p, "plant file", InputError)
@@ -204,7 +205,6 @@ def closed_loop_hinf_norm(plant: LTIPlant, K, method: str = "auto", check: str =
     SolverError
         If every norm algorithm fails for this closed loop.
     """
-    from .norms import hinf_norm
 
     Acl, Bcl, Ccl, Dcl = closed_loop_matrices(plant, K)
     try:

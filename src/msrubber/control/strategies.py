@@ -172,8 +172,8 @@ def make_strategy(name: str, K=HINF_K, measure=HINF_MEASURE, B_upper: float = FI
         if lqr_gain is None:
             raise ParameterError(f"the {name} strategy needs lqr_gain (see msrubber.control.lqr_gain)")
         return SemiActiveForce(tuple(-np.ravel(lqr_gain)), ALL_STATES, force_mode, k_lin, name=name)
-    if name in ("hinf", "active"):  # the gain on any measured outputs of the quarter car
-        gain, meas = tuple(np.ravel(K)), tuple(measure)
+    if spec.hinf_gain:  # the law's gain of the H-infinity gain, on any measured outputs of the quarter car
+        gain, meas = tuple(np.ravel(spec.gain(c))), tuple(measure)
     else:
         gain, meas = tuple(spec.corner_gain(c)), spec.measure
     if spec.code is Law.ACTIVE:

@@ -23,6 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._io import read_json
 from ..exceptions import DimensionError, InputError
 
 __all__ = ["GainStructure", "load_structure"]
@@ -160,7 +161,6 @@ def _matrix(value, where: str) -> np.ndarray:
 
 def load_structure(path: str | os.PathLike[str], shape: tuple[int, int] | None = None) -> GainStructure:
     """Read a structure file (module docstring); ``shape`` (nu, ny) is checked if given."""
-    from .._io import read_json
 
     p = Path(path)
     data = read_json(p, "structure file", InputError)

@@ -15,8 +15,10 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+import logging
 import math
 import os
 import sys
@@ -26,6 +28,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
+from tqdm import tqdm
 
 from .._io import atomic_write_text, ensure_dir, read_json
 from ..exceptions import InputError, MSRubberWarning
@@ -121,7 +124,6 @@ def _progress_bar(enabled: bool, **kwargs):
     """A tqdm bar on stderr, only when stderr is a terminal (never in logs or pipes)."""
     if not (enabled and sys.stderr.isatty()):
         return None
-    from tqdm import tqdm
 
     return tqdm(dynamic_ncols=True, mininterval=0.5, file=sys.stderr, **kwargs)
 
@@ -210,7 +212,6 @@ def _dask_client(scheduler, timeout: float):
         from dask.distributed import Client
     except ImportError:  # pragma: no cover - depends on the installation
         raise InputError("--scheduler needs Dask distributed: pip install 'msrubber[dask]'") from None
-    import logging
 
     quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
     levels = [lg.level for lg in quiet]
@@ -227,8 +228,6 @@ def _dask_client(scheduler, timeout: float):
 
 
 def _run_dask(fn, todo, client, done, prefix: str):
-    import functools
-
     from dask.distributed import as_completed as dask_completed
 
     n_workers = max(1, len(client.scheduler_info().get("workers", {})))

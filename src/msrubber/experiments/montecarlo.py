@@ -18,28 +18,25 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .._io import atomic_write_text, ensure_dir
-from ..control import LTIPlant, lqr_gain
-from ..control.strategies import ALL_STATES, ALL_STRATEGIES, PAPER_STRATEGIES
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..exceptions import InputError, LimitError
 from ..limits import MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
+from ..scenario import ControlSetup, build_simulation, check_constants, design_gain, lqr_gain_for, strategy_setup
 from ..simulation import METRICS
-from ..simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
-from ..study.build import ControlSetup, build_simulation, design_gain
-from ..vehicle import MSRubberDevice, hinf_plant_matrices
+from ..simulation.vehicle import VehicleSimulation, track_width
+from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_job_value
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
-from .tuning import check_constants, strategy_setup
 
 __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
            "run_sweep", "SweepResult"]
 
-PAPER_K = wang2021.HINF_K
 
 
 @dataclass(frozen=True)
@@ -72,7 +69,7 @@ class MonteCarloConfig:
     duration: float = 5.0
     dt: float = 1e-3
     seed: int = 0
-    K: tuple = PAPER_K
+    K: tuple = wang2021.HINF_K
     force_mode: str = "linear+u"
     inverse_method: str = "robust"
     B_upper: float = wang2021.FIELD_RANGE_T[1]
@@ -109,10 +106,8 @@ class MonteCarloConfig:
         object.__setattr__(self, "seed", check_seed(self.seed))
         model = self._vehicle_model()
         if "lqr" in self.strategies and self.lqr_K is None:
-            if model is None:
-                object.__setattr__(self, "lqr_K", tuple(default_lqr_gain()))
-            else:
-                object.__setattr__(self, "lqr_K", tuple(map(tuple, vehicle_lqr_gain(model))))
+            K = lqr_gain_for("quarter" if model is None else model)
+            object.__setattr__(self, "lqr_K", tuple(K) if K.ndim == 1 else tuple(map(tuple, K)))
         if not (math.isfinite(self.tau_B) and self.tau_B >= 0):
             raise InputError(f"tau-b = {self.tau_B!r} s must be >= 0")
         for name in ("speed_kmh", "gq", "duration", "dt", "B_upper"):
@@ -207,11 +202,6 @@ class MonteCarloConfig:
         if "measure" in d:
             d["measure"] = list(self.measure)
         return d
-
-
-def default_lqr_gain():
-    """LQR gain on the paper's linear quarter car with the H-infinity design's weights (alpha 4, beta 10)."""
-    return lqr_gain(LTIPlant(**hinf_plant_matrices(measure=ALL_STATES))).ravel()
 
 
 @functools.lru_cache(maxsize=16)
@@ -436,7 +426,7 @@ def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], worke
     """A grid over the named parameters; each point runs ``base.realizations`` roads of every strategy.
 
     Sweeping ``alpha`` or ``beta`` redesigns the hinf/active gain at every point
-    (:func:`msrubber.study.build.design_gain` with ``redesign``: ``"design"``, centralised, or
+    (:func:`msrubber.scenario.design_gain` with ``redesign``: ``"design"``, centralised, or
     ``"decentralised"`` for a half or full car)."""
     t0 = time.perf_counter()
     names = [n for n, _ in grid]

@@ -27,41 +27,28 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import differential_evolution
 
 from .._io import atomic_write_text, ensure_dir
-from ..control.laws import LAWS, Tunable, law
+from ..control.laws import Tunable, uses_hinf_gain
 from ..control.strategies import ALL_STRATEGIES
 from ..exceptions import InputError
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
-from ..simulation import Simulation
+from ..scenario import ControlSetup, build_simulation, check_constants, strategy_setup, tunables
 from ..simulation.vehicle import track_width
-from ..study.build import ControlSetup, build_simulation, design_gain, lqr_gain_for
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
 from ..vehicle.device import WANG2021_DEVICE
 from ..vehicle.model import load_vehicle, vehicle_job_value
 from .execution import run_tasks, task_seed
 from .statistics import mean_std_ci95
-from scipy.optimize import differential_evolution
 
 __all__ = ["Tunable", "TUNABLE", "DESIGN_VARIABLES", "tunables", "OBJECTIVES", "EvaluationSetup", "evaluate",
            "parse_constraint", "tune", "TuneResult", "minimise",
            "strategy_setup", "check_constants"]
-
-
-def tunables(strategy: str, field_range_T=wang2021.FIELD_RANGE_T) -> tuple[Tunable, ...]:
-    """The free constants of ``strategy`` for a device with the field range ``field_range_T`` [T], from the
-    law table (:attr:`msrubber.control.laws.LawSpec.tunables`).
-
-    ``passive-off`` has none (it is the device at its lowest field). The H-infinity weights of ``hinf``
-    and ``active`` redesign the gain for every candidate (:data:`msrubber.study.build.QUICK_DESIGN`).
-    """
-    if strategy not in LAWS:
-        raise InputError(f"unknown strategy {strategy!r}; choose from {', '.join(ALL_STRATEGIES)}")
-    return law(strategy).tunables_for(field_range_T)
 
 
 #: the free constants of every strategy for the paper's field range [0, 0.83] T
@@ -155,36 +142,6 @@ class EvaluationSetup:
         return d
 
 
-def check_constants(constants, strategies, field_range_T=wang2021.FIELD_RANGE_T) -> dict:
-    """Validate tuned constants ``{strategy: {name: value}}`` against :func:`tunables` (names, bounds) and
-    the strategies that run; returns them as plain floats.
-
-    Raises
-    ------
-    InputError
-        For a strategy that does not run or has no such constant, or a value outside its bounds.
-    """
-    if not isinstance(constants, dict):
-        raise InputError(f"constants = {constants!r} must map strategies to {{name: value}}")
-    out = {}
-    for s, values in constants.items():
-        if s not in strategies:
-            raise InputError(f"constants for {s!r}, which is not among the strategies ({', '.join(strategies)})")
-        known = {t.name: t for t in tunables(s, field_range_T)}
-        if not isinstance(values, dict):
-            raise InputError(f"constants of {s!r} = {values!r} must map names to numbers")
-        out[s] = {}
-        for name, v in values.items():
-            if name not in known:
-                raise InputError(f"{s} has no constant {name!r}; its constants: {', '.join(known) or 'none'}")
-            t = known[name]
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not \
-                    t.low <= v <= t.high:
-                raise InputError(f"{s}.{name} = {v!r} must be a number in [{t.low:g}, {t.high:g}] {t.unit}")
-            out[s][name] = float(v)
-    return out
-
-
 def _check_variables(strategy: str, design, setup: EvaluationSetup) -> tuple[Tunable, ...]:
     names = [d.strip() for d in design if d.strip()]
     unknown = [d for d in names if d not in DESIGN_VARIABLES]
@@ -221,36 +178,6 @@ def _roads(setup_json: str) -> tuple:
     return tuple(out)
 
 
-@functools.lru_cache(maxsize=256)
-def _gain(vehicle_json: str, alpha: float, beta: float, seed: int, device_json: str):
-    vehicle = json.loads(vehicle_json)
-    device = MSRubberDevice(**json.loads(device_json)) if device_json else None
-    return design_gain(vehicle, "design", alpha=alpha, beta=beta, seed=seed, quick=True, device=device).K
-
-
-#: tunable name -> keyword of :class:`~msrubber.study.build.ControlSetup`'s ``constants``
-_CONSTANT_NAMES = {"c_sky": "c_sky", "c_ground": "c_ground", "hybrid_alpha": "hybrid_alpha", "field_T": "passive_field",
-                   "field_on_T": "skyhook_field"}
-
-
-def strategy_setup(strategy: str, values: dict, base, vehicle="quarter", design_seed: int = 0, device=None):
-    """``base`` (a :class:`~msrubber.study.build.ControlSetup`) with a strategy's tuned constants: the
-    constants of the law, an LQR gain for lqr's weights, a redesigned gain for hinf/active's weights
-    (:data:`~msrubber.study.build.QUICK_DESIGN`). ``values`` maps tunable names to values; ``vehicle`` is
-    ``"quarter"``, ``"half"``, ``"full"`` or a vehicle file's mapping."""
-    constants = {_CONSTANT_NAMES[k]: float(v) for k, v in values.items() if k in _CONSTANT_NAMES}
-    out = replace(base, constants=constants)
-    alpha, beta = values.get("alpha", wang2021.HINF_ALPHA), values.get("beta", wang2021.HINF_BETA)
-    if strategy in ("hinf", "active") and ("alpha" in values or "beta" in values):
-        dev_json = "" if device is None else json.dumps({k: getattr(device, k) for k in (
-            "layers", "stacks", "layer_thickness", "layer_area", "parallel_stiffness", "damping")})
-        out = replace(out, K=_gain(json.dumps(vehicle, sort_keys=True), float(alpha), float(beta), int(design_seed),
-                                   dev_json))
-    if strategy == "lqr":
-        out = replace(out, lqr_K=lqr_gain_for(vehicle, alpha, beta, values.get("rho", 1.0)))
-    return out
-
-
 def effective_values(values: dict, field_range_T) -> dict:
     """The constants a candidate actually runs with: with a ``field_max`` design variable, a field constant
     (``field_T``, ``field_on_T``) above it is clamped to it (the device cannot make more)."""
@@ -278,7 +205,7 @@ def _simulation(setup: dict, strategy: str, values: dict):
     if vehicle != "quarter":
         model = load_vehicle(vehicle)
     K = setup.get("gain")
-    if strategy in ("hinf", "active") and K is None and "alpha" not in values and "beta" not in values:
+    if uses_hinf_gain(strategy) and K is None and "alpha" not in values and "beta" not in values:
         values = {**values, "alpha": wang2021.HINF_ALPHA, "beta": wang2021.HINF_BETA}  # a design for the defaults
     base = ControlSetup(K=wang2021.HINF_K if K is None else K, field_range_T=(lo, hi), force_mode=setup["force_mode"],
                         inverse_method=setup["inverse_method"], actuator=FieldActuator(**setup.get("actuator", {})),
@@ -306,7 +233,7 @@ def _evaluate_candidate(setup, strategy, values, first, last) -> dict:
     sim = _simulation(setup, strategy, values)
     out: dict[str, list] = {}
     for left, right in roads[first:last]:
-        m = sim.measure(left) if isinstance(sim, Simulation) else sim.measure(left, right)
+        m = sim.measure(left, right)
         for k, v in m.items():
             if k != "corners" and isinstance(v, (int, float)):
                 out.setdefault(k, []).append(float(v))
@@ -350,7 +277,6 @@ def _failed(r: dict, what: str) -> None:
 
 
 def _stat(values: np.ndarray) -> dict:
-
     if values.size < 2:
         return {"mean": float(np.mean(values)), "ci95": None}
     mean, _, ci = mean_std_ci95(values)

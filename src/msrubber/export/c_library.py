@@ -26,6 +26,7 @@ import math
 import os
 import re
 import shutil
+import struct
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -34,11 +35,12 @@ from pathlib import Path
 
 from .. import __version__
 from .._io import atomic_write_text, ensure_dir
+from ..control.laws import LAWS, SENSORS, Law, LawConstants, corner_law
 from ..exceptions import InputError, OutputError
-from ..control.laws import SENSORS, Law, LawConstants, corner_law
 from ..inverse import kernels as ik
 from ..inverse.solver import InverseOptions
 from ..materials.parameters import MSRubberParameters
+from ..parameter_sets import wang2021
 from ..simulation.mount import PREDICTORS
 from ..vehicle.device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 
@@ -126,7 +128,6 @@ class MountLaw:
 
     def arrays(self, opts: InverseOptions) -> tuple:
         """``(code, field [T], gain over SENSORS)`` (:func:`msrubber.control.laws.corner_law`)."""
-        from ..parameter_sets import wang2021
 
         c = self.constants or LawConstants(float(opts.B_lower), float(opts.B_upper), wang2021.HINF_K)
         if c.gain is None:
@@ -144,7 +145,6 @@ class MountLaw:
 
 def exportable_laws() -> tuple:
     """The strategies that one device can run by itself (every law of the table but the whole-vehicle ones)."""
-    from ..control.laws import LAWS
 
     return tuple(k for k, v in LAWS.items() if not (v.whole_vehicle or v.full_state))
 
@@ -371,7 +371,6 @@ def _text_bytes(obj: Path) -> int:
     data = obj.read_bytes()
     if data[:4] != b"\x7fELF" or data[4] != 2:  # not a 64-bit ELF object
         return len(data)
-    import struct
 
     little = data[5] == 1
     e = "<" if little else ">"

@@ -33,6 +33,7 @@ import numpy as np
 from scipy import stats
 from scipy.optimize import least_squares
 
+from .._io import ensure_dir
 from ..exceptions import ConvergenceError, DataError, InputError, MSRubberWarning, SolverError
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
@@ -229,7 +230,6 @@ class FitResult:
 
     def plot(self, directory) -> list:
         """Figures in the manner of the paper's Figs. 2-5 into ``directory``; returns the paths."""
-        from .._io import ensure_dir
         from ..plotting import plot_modulus
 
         d = ensure_dir(directory)

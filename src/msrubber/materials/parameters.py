@@ -21,6 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._io import atomic_write_text, read_json
 from ..exceptions import ParameterError
 
 __all__ = ["MSRubberParameters", "load_parameters", "save_parameters"]
@@ -223,7 +224,6 @@ def load_parameters(path: str | os.PathLike[str]) -> MSRubberParameters:
     ParameterError
         If the file is missing, is not JSON, or its contents are invalid.
     """
-    from .._io import read_json
 
     p = Path(path)
     data = read_json(p, "parameters file", ParameterError)
@@ -240,7 +240,6 @@ def load_parameters(path: str | os.PathLike[str]) -> MSRubberParameters:
 
 def save_parameters(params: MSRubberParameters, path: str | os.PathLike[str]) -> None:
     """Write a parameters JSON file atomically (never half-written)."""
-    from .._io import atomic_write_text
 
     atomic_write_text(path, json.dumps(params.to_dict(), indent=2) + "\n")
 

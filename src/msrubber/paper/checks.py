@@ -18,13 +18,18 @@ import warnings
 import numpy as np
 
 from ..control import LTIPlant, closed_loop_frequency_response
-from ..control.strategies import PAPER_STRATEGIES, paper_strategy
-from ..identification import (IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv, shipped_data_path,
-                              synthesize_modulus_data)
+from ..control.strategies import PAPER_STRATEGIES
+from ..identification import (
+    IdentifiabilityWarning,
+    fit_msrubber_least_squares,
+    read_modulus_csv,
+    shipped_data_path,
+    synthesize_modulus_data,
+)
 from ..materials import MSRubber
 from ..parameter_sets import get_parameter_set
-from ..study.build import paper_bump, paper_random_road
-from ..simulation import METRICS, IntegratorOptions, Simulation
+from ..scenario import ControlSetup, build_simulation, paper_bump, paper_random_road
+from ..simulation import METRICS, IntegratorOptions
 from ..vehicle import hinf_plant_matrices
 from . import reference as ref
 
@@ -92,11 +97,10 @@ def hypothesis_runs(results: dict, K, design_K, seed: int, force_mode: str, inve
     roads = {"bump": paper_bump(), "random": paper_random_road(seed)}
     out: dict = {}
 
-    def run(name, road_name, road, strategy, **kw):
-        kw.setdefault("material", material)
-        kw.setdefault("inverse_method", inverse_method)
-        strat = paper_strategy(strategy, K=kw.pop("K", K), force_mode=kw.pop("force_mode", force_mode))
-        res = Simulation(strat, road, **kw).run()
+    def run(name, road_name, road, strategy, material=material, integrator=None, **kw):
+        setup = ControlSetup(K=kw.get("K", K), force_mode=kw.get("force_mode", force_mode),
+                             inverse_method=kw.get("inverse_method", inverse_method))
+        res = build_simulation(strategy, road, material=material, setup=setup, integrator=integrator).run()
         out.setdefault(name, {}).setdefault(road_name, {})[strategy] = res.rms
         return res
 
@@ -118,8 +122,10 @@ def hypothesis_runs(results: dict, K, design_K, seed: int, force_mode: str, inve
         for s in PAPER_STRATEGIES:
             res = results[rname][s]
             keep = res.time_s >= 1.0
+            series = {"body_acceleration": res.body_acceleration, "suspension_deflection": res.suspension_deflection[:, 0],
+                      "tire_deflection": res.tire_deflection[:, 0]}
             out.setdefault("RMS over t >= 1 s", {}).setdefault(rname, {})[s] = {
-                m: float(np.sqrt(np.mean(getattr(res, m)[keep] ** 2))) for m in METRICS}
+                m: float(np.sqrt(np.mean(series[m][keep] ** 2))) for m in METRICS}
     return out
 
 
@@ -290,7 +296,7 @@ def claim_rows(rep, hyp: dict) -> list[dict]:
         hf_share(sky) > 1.5 * hf_share(hinf),
         f"share of body-acceleration power above 10 Hz: skyhook {100 * hf_share(sky):.1f} %, hinf {100 * hf_share(hinf):.1f} %")
     # H-infinity adjusts the field continuously
-    B = hinf.field_T[1:]
+    B = hinf.field_T[1:, 0]
     at_bounds = float(np.mean((B <= 1e-9) | (B >= 0.83 - 1e-9)))
     add("Sec. 4.3: the H-infinity strategy adjusts the field continuously (unlike on-off skyhook)", "4.3", at_bounds < 0.5,
         f"random road: {100 * np.mean(B <= 1e-9):.0f} % of steps at 0 T, {100 * np.mean(B >= 0.83 - 1e-9):.0f} % at 0.83 T, "
@@ -303,7 +309,7 @@ def claim_rows(rep, hyp: dict) -> list[dict]:
         "4.2", ok, ", ".join(f"{s} {b[s]['body_acceleration']:.3g}" for s in PAPER_STRATEGIES))
     # Figure 11: the MS rubber cannot supply the whole active force
     res = rep.results["bump"]["hinf"]
-    des, app = res.desired_force[1:], res.rubber_force[1:]
+    des, app = res.desired_force[1:, 0], res.device_force[1:, 0]
     close = float(np.mean(np.abs(app - des) <= 0.1 * np.maximum(np.abs(des), 1.0)))
     add("Fig. 11: the MS rubber supplies the desired force only in part (positive shear modulus, limited MR effect)",
         "4.2", close < 0.9, f"hinf on the bump: the applied force is within 10 % of the desired one at {100 * close:.0f} % of "

@@ -4,6 +4,8 @@ checks as CSV, the figures and the time series (:func:`write`); the computation 
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,17 +15,25 @@ import numpy as np
 from .. import __version__
 from .._io import atomic_write_text, ensure_dir
 from ..control import LTIPlant, closed_loop_frequency_response
-from ..control.strategies import PAPER_STRATEGIES
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..simulation import METRICS
 from ..vehicle import hinf_plant_matrices
+from ..vehicle.model import builtin_vehicle
 from . import reference as ref
 from .checks import TOL, claim_rows, conclusions, deviation_rows, parameter_rows
 from .reproduce import (
-    BEYOND_METRICS, FRONT_SEARCH, _interpretation_entries, _our_tables, _paper_tables, Reproduction, TUNE_CONSTRAINT,
-    TUNE_OBJECTIVE, TUNE_ROADS, VEHICLE_LABELS, VEHICLE_METRICS,
+    BEYOND_METRICS,
+    FRONT_SEARCH,
+    TUNE_CONSTRAINT,
+    TUNE_OBJECTIVE,
+    TUNE_ROADS,
+    VEHICLE_LABELS,
+    VEHICLE_METRICS,
+    Reproduction,
+    _interpretation_entries,
+    _our_tables,
+    _paper_tables,
 )
-
-
 
 
 def _fmt(v):
@@ -99,8 +109,13 @@ def write(rep: Reproduction, out_dir) -> dict:
 def _figures(c: _Context) -> None:
     """Figs. 2-5 (the fit), 6, 8 and 10-13, and the time series of the ten simulations."""
     rep, d = c.rep, c.d
-    from ..plotting import (plot_fields, plot_force_deflection, plot_frequency_responses, plot_inverse_check,
-                            plot_responses)
+    from ..plotting import (
+        plot_fields,
+        plot_force_deflection,
+        plot_frequency_responses,
+        plot_inverse_check,
+        plot_responses,
+    )
 
     figs = {}
     for p in rep.fit.plot(d):
@@ -352,7 +367,6 @@ def _section_beyond(c: _Context) -> list[str]:
     L: list[str] = []
     beyond = rep.options.get("beyond")
     if beyond:
-        from ..control.strategies import ALL_STRATEGIES
         from ..plotting.simulation import plot_lag_sweep
 
         L += ["## 6. Beyond the paper: controllers, ride comfort, a real field actuator", "",
@@ -480,7 +494,6 @@ def _front_section(front, d) -> list[str]:
 def _vehicle_section(vehicles: dict, K, d) -> list[str]:
     """Section 6b of the report, vehicles.csv, and the full car's bump figure."""
     from ..plotting.simulation import plot_vehicle_responses
-    from ..vehicle.model import builtin_vehicle
 
     L = ["## 6b. Beyond the paper: a half car and a full car with MS rubber at every corner", "",
          f"The built-in vehicles ({builtin_vehicle('full').source}); the half car is one side of the full car. "
@@ -513,9 +526,6 @@ def _vehicle_section(vehicles: dict, K, d) -> list[str]:
 
 
 def _write_csv(path, columns, rows) -> None:
-    import csv
-    import io
-
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns)

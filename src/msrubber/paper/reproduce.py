@@ -11,26 +11,42 @@ Everything is seeded; the same command gives the same numbers.
 
 from __future__ import annotations
 
+import os
 import re
 import time
 import warnings
 from dataclasses import dataclass, field, replace
 from importlib import resources
+from types import SimpleNamespace
 from typing import Callable
 
 import numpy as np
 
 from ..control import LTIPlant, closed_loop_hinf_norm, synthesize_sof_hinf
-from ..control.strategies import PAPER_STRATEGIES
+from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..exceptions import InputError
+from ..experiments.explore import explore
+from ..experiments.montecarlo import summarize
+from ..experiments.tuning import EvaluationSetup, evaluate, tune
 from ..identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv, shipped_data_path
 from ..inverse import inverse_check
 from ..materials import MSRubber
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
+from ..scenario import (
+    ControlSetup,
+    build_road,
+    lqr_gain_for,
+    paper_bump,
+    paper_random_road,
+    resolve_parameters,
+    run_strategies,
+    strategy_setup,
+)
 from ..simulation import METRICS
-from ..study.build import (ControlSetup, build_road, lqr_gain_for, paper_bump, paper_random_road, resolve_parameters,
-                           run_strategies)
+from ..study import RoadSpec, paper_study_text, parse_study
 from ..vehicle import hinf_plant_matrices
+from ..vehicle.actuator import FieldActuator
+from ..vehicle.model import builtin_vehicle
 from . import reference as ref
 from .checks import conclusions, hypothesis_runs, staging_evidence
 
@@ -60,7 +76,6 @@ def _paper_material() -> MSRubber:
 def paper_study():
     """The paper's study (package data, ``msrubber study init --from paper``): its material, strategies,
     field range and roads are the scenario that ``reproduce`` runs."""
-    from ..study import paper_study_text, parse_study
 
     return parse_study(paper_study_text(), "paper.toml")
 
@@ -179,9 +194,6 @@ FRONT_SEARCH = {"realizations": 4, "population": 8, "generations": 3}
 def _tuning(K, seed, force_mode, inverse_method):
     """The illustrative controllers tuned on the paper's random road (common random roads, the published or
     designed gain for hinf and active), each checked on as many fresh roads."""
-    import os
-
-    from ..experiments.tuning import EvaluationSetup, tune
 
     setup = EvaluationSetup(realizations=TUNE_ROADS, seed=seed, gain=list(np.ravel(K)), force_mode=force_mode,
                             inverse_method=inverse_method)
@@ -190,11 +202,6 @@ def _tuning(K, seed, force_mode, inverse_method):
 
 
 def _front(K, seed, force_mode, inverse_method):
-    import os
-
-    from ..experiments.explore import explore
-    from ..experiments.tuning import EvaluationSetup
-
     setup = EvaluationSetup(realizations=FRONT_SEARCH["realizations"], seed=seed, force_mode=force_mode,
                             inverse_method=inverse_method)
     return explore(FRONT_STRATEGIES, FRONT_OBJECTIVES, setup=setup, population=FRONT_SEARCH["population"],
@@ -205,13 +212,6 @@ def _beyond(K, seed, force_mode, inverse_method, mc_realizations):
     """Every controller on both roads (with comfort metrics and coil energy), the actuator-lag sweep, and a
     Monte Carlo ranking of all strategies on the random road; the illustrative controllers with their tuned
     constants (:func:`_tuning`); and the Pareto front of the paper's car on the paper's random road."""
-    import os
-    from types import SimpleNamespace
-
-    from ..control.strategies import ALL_STRATEGIES
-    from ..experiments.montecarlo import summarize
-    from ..experiments.tuning import EvaluationSetup, evaluate, strategy_setup
-    from ..vehicle.actuator import FieldActuator
 
     material = _paper_material()
     tuned = _tuning(K, seed, force_mode, inverse_method)
@@ -265,9 +265,6 @@ def vehicle_cases(K, seed: int = 0, force_mode: str = "linear+u", inverse_method
     (60 km/h; the full car's right track coherent with the left, Dodds & Robson): ``{vehicle: {road:
     {strategy: VehicleResult}}}``. hinf and active use ``K`` at every corner (decentralised), lqr the
     vehicle's own LQR gain."""
-    from ..control.strategies import ALL_STRATEGIES
-    from ..study import RoadSpec
-    from ..vehicle.model import builtin_vehicle
 
     material = _paper_material()
     b, r = wang2021.BUMP, wang2021.RANDOM_ROAD

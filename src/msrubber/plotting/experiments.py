@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from .modulus import _pyplot
-from .simulation import _LABELS, _save
+from .simulation import _LABELS, _save, wrap_title
 
 #: units of the parameters that a sweep can vary (CLI names)
 SWEEP_UNITS = {"speed-kmh": "vehicle speed [km/h]", "gq": "road roughness Gq(n0) [m³]", "alpha": "weight alpha [-]",
@@ -25,7 +27,6 @@ def plot_boxplots(per_realisation, strategies, metrics, path, title=""):
         plt.setp(ax.get_xticklabels(), rotation=45, ha="right", rotation_mode="anchor", fontsize=8)
         ax.grid(True, axis="y", alpha=0.3)
     if title:
-        from .simulation import wrap_title
 
         fig.suptitle(wrap_title(title, 120))
     _save(fig, path)
@@ -55,7 +56,6 @@ _PASSIVE = ("passive-on", "passive-off")
 def plot_fronts(fronts: dict, objectives, path, title: str = ""):
     """The 2-D projections of each strategy's Pareto front, one colour per strategy; the passive envelope
     (passive-on and passive-off points, joined) dashed, the ideal active front in black."""
-    import itertools
 
     plt = _pyplot()
     pairs = list(itertools.combinations(range(len(objectives)), 2))

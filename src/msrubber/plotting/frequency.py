@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from .._io import atomic_path
 from .modulus import _pyplot
+from .simulation import wrap_title
 
 
 def plot_frequency_responses(cols, labels, path, title=None):
@@ -19,7 +20,6 @@ def plot_frequency_responses(cols, labels, path, title=None):
         ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     if title:
-        from .simulation import wrap_title
 
         fig.suptitle(wrap_title(title, 100))
     fig.tight_layout()

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from .._io import atomic_path
 
 
 def _pyplot():
-    import logging
-
     # with a read-only home, matplotlib falls back to a temporary config folder and logs two lines about
     # it; the figure is unaffected, and the CLI promises one-line messages only
     logging.getLogger("matplotlib").setLevel(logging.ERROR)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..roads import ISO8608_CLASSES
+from ..roads import ISO8608_N0 as N0
 from .modulus import _pyplot
 from .simulation import _save, wrap_title
 
 
 def plot_road_classification(cl, path) -> None:
     """Welch's PSD, its third-octave means, the fits (w = 2 and free) and the class boundaries, log-log."""
-    from ..roads import ISO8608_CLASSES, ISO8608_N0 as N0
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.0))

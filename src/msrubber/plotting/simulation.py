@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from .._io import atomic_path
@@ -15,7 +17,6 @@ _LABELS = {"body_acceleration": "body acceleration [m/s²]", "suspension_deflect
 
 def wrap_title(text: str, width: int = 70) -> str:
     """A title broken into lines that fit the figure."""
-    import textwrap
 
     return "\n".join(textwrap.wrap(text, width)) if text else text
 
@@ -26,14 +27,21 @@ def _save(fig, path):
         fig.savefig(tmp, dpi=120, format="png")
 
 
+def _first_corner(res, name):
+    """A quarter-car signal of a result: the body's, or the first corner's column of a per-corner one."""
+    x = getattr(res, name)
+    return x[:, 0] if x.ndim == 2 else x
+
+
 def plot_responses(results: dict, path, title: str = "", t_max: float | None = None):
-    """Body acceleration, suspension and tire deflection against time, one line per strategy."""
+    """Body acceleration, suspension and tire deflection (of the first corner) against time, one line per
+    strategy."""
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for name, res in results.items():
         sel = slice(None) if t_max is None else res.time_s <= t_max
         for ax, m in zip(axes, _LABELS):
-            ax.plot(res.time_s[sel], getattr(res, m)[sel], lw=1, label=name)
+            ax.plot(res.time_s[sel], _first_corner(res, m)[sel], lw=1, label=name)
     for ax, m in zip(axes, _LABELS):
         ax.set_ylabel(_LABELS[m])
         ax.grid(True, alpha=0.3)
@@ -47,14 +55,15 @@ def plot_responses(results: dict, path, title: str = "", t_max: float | None = N
 
 
 def plot_force_deflection(results: dict, path, title: str = ""):
-    """Figure 11: device force (or desired force) against suspension deflection."""
+    """Figure 11: device force (or desired force) against suspension deflection (of the first corner)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     for name, res in results.items():
         label = f"{name}: applied force" if res.strategy != "active" else f"{name}: force u = K y"
-        ax.plot(res.suspension_deflection[1:], res.rubber_force[1:], lw=1, label=label)
-        if np.any(np.isfinite(res.desired_force)) and not np.allclose(res.desired_force[1:], res.rubber_force[1:]):
-            ax.plot(res.suspension_deflection[1:], res.desired_force[1:], lw=0.8, ls="--", label=f"{name}: desired force")
+        sd, force, desired = res.suspension_deflection[1:, 0], res.device_force[1:, 0], res.desired_force[1:, 0]
+        ax.plot(sd, force, lw=1, label=label)
+        if np.any(np.isfinite(desired)) and not np.allclose(desired, force):
+            ax.plot(sd, desired, lw=0.8, ls="--", label=f"{name}: desired force")
     ax.axhline(0, color="k", lw=0.5)
     ax.axvline(0, color="k", lw=0.5)
     ax.set_xlabel("suspension deflection z_s - z_t [m]")
@@ -68,12 +77,12 @@ def plot_force_deflection(results: dict, path, title: str = ""):
 
 
 def plot_fields(results: dict, path, title: str = "", t_max: float | None = None):
-    """Figure 13: the field against time."""
+    """Figure 13: the field (of the first corner) against time."""
     plt = _pyplot()
     fig, axes = plt.subplots(len(results), 1, figsize=(9, 2.6 * len(results)), sharex=True, squeeze=False)
     for ax, (name, res) in zip(axes[:, 0], results.items()):
         sel = slice(None) if t_max is None else res.time_s <= t_max
-        ax.plot(res.time_s[sel], res.field_T[sel], lw=0.8)
+        ax.plot(res.time_s[sel], res.field_T[sel, 0], lw=0.8)
         ax.set_ylabel(f"{name}: B [T]")
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
@@ -115,7 +124,7 @@ def plot_vehicle_responses(results: dict, path, title: str = ""):
         for ax, (attr, _) in zip(axes, panels):
             ax.plot(res.time_s, getattr(res, attr), lw=1, label=name)
         for corner, i in res.corners.items():
-            axes[-1].plot(res.time_s, res.suspension_deflection(i), lw=0.9,
+            axes[-1].plot(res.time_s, res.suspension_deflection[:, i], lw=0.9,
                           label=f"{name}, {corner}" if len(results) > 1 else corner)
     for ax, (_, label) in zip(axes, panels):
         ax.set_ylabel(label)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from .._io import atomic_write_text
 from ..exceptions import DataError, InputError
 from .profiles import ISO8608_N0, iso8608_class
 
@@ -96,7 +97,6 @@ class RoadClassification:
 
     def to_csv(self, path) -> None:
         """The PSD: ``frequency_cycles_per_m, psd_m3`` (every Welch bin above 0), atomically."""
-        from .._io import atomic_write_text
 
         keep = self.frequency_cycles_per_m > 0
         rows = ["frequency_cycles_per_m,psd_m3"] + [f"{n!r},{g!r}" for n, g in

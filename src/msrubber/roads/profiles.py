@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+from scipy.special import k1
 
+from .._io import atomic_write_text, read_csv_columns, read_csv_header
 from ..exceptions import DataError, InputError
 from ..limits import MAX_SPEED_KMH, check_quantity, check_record, check_seed
 
@@ -69,7 +72,6 @@ class RoadProfile:
 
     def to_csv(self, path) -> None:
         """Write ``time_s, elevation_m`` (atomically)."""
-        from .._io import atomic_write_text
 
         lines = ["time_s,elevation_m"]
         lines += [f"{t!r},{z!r}" for t, z in zip(self.time_s.tolist(), self.elevation_m.tolist())]
@@ -175,7 +177,6 @@ def track_coherence(n, track_width: float):
     track_width : float
         Distance between the tracks [m].
     """
-    from scipy.special import k1
 
     x = 2 * np.pi * np.asarray(n, dtype=float) * float(track_width)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -227,9 +228,6 @@ def read_profile_csv(path) -> tuple[str, np.ndarray, np.ndarray]:
         For a malformed file (the message names the file, line and column), non-increasing times or
         distances, or an elevation beyond 1e4 m.
     """
-    from pathlib import Path
-
-    from .._io import read_csv_columns, read_csv_header
 
     p = Path(path)
     names = read_csv_header(p, "road file", DataError)
@@ -270,7 +268,6 @@ def road_from_csv(path, dt: float = 1e-3, speed: float | None = None, duration: 
         distances, an elevation beyond 1e4 m, a missing speed for a distance profile, or a profile
         shorter than ``duration``.
     """
-    from pathlib import Path
 
     p = Path(path)
     axis, x, elevation = read_profile_csv(p)

@@ -10,17 +10,16 @@ integrator, over the one engine (:mod:`msrubber.simulation.engine`).
 
 from __future__ import annotations
 
-import functools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Mapping, NamedTuple
 
 import numpy as np
 
-from .._io import atomic_write_text
 from ..control import LTIPlant, lqr_gain
 from ..control.laws import GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SENSORS, SKYHOOK_C, Law, LawConstants, law
+from ..control.strategies import ActiveForce, Strategy
 from ..exceptions import ConvergenceError, InputError, ParameterError
 from ..inverse.solver import InverseOptions, _method_code
 from ..materials.model import MSRubber
@@ -31,11 +30,12 @@ from ..vehicle.comfort import _wk_design
 from ..vehicle.device import EQ30_MODULUS, DeviceKind
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_hinf_plant
 from .engine import MR_DAMPER_STATE, N_DEVICE_PARAMS, KernelRun, KernelStatus, run_and_measure, run_vehicle
-from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict, run_metrics
+from .metrics import CORNER_SIGNALS, metric_parameters, metrics_dict
 from .options import IntegratorOptions
+from .results import VehicleResult
 
 __all__ = ["VehicleSimulation", "VehicleResult", "LawArrays", "engine_arguments", "device_arrays", "start_position",
-           "road_inputs", "CORNER_SIGNALS", "PAPER_K", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain",
+           "road_inputs", "CORNER_SIGNALS", "EQ30_MODULUS", "vehicle_sensors", "vehicle_lqr_gain",
            "track_width"]
 
 
@@ -61,8 +61,6 @@ def track_width(model: VehicleModel) -> float:
     col = model.body_dofs["roll"]
     return float(abs(model.body_rows[0, col] - model.body_rows[1, col]))
 
-#: Wang et al. (2021), Sec. 3.2: the published gain on (tire deflection, body velocity) [N/m, N s/m]
-PAPER_K = wang2021.HINF_K
 
 
 def vehicle_sensors(model: VehicleModel, measure=("tire-deflection", "body-velocity")):
@@ -198,141 +196,6 @@ def start_position(model: VehicleModel, zg: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.linalg.solve(model.K, model.T.T @ (model.k_tire * zg[0])))
 
 
-@dataclass(frozen=True)
-class VehicleResult:
-    """Time series (SI units) of a vehicle run; ``corners`` maps a corner name to its index."""
-
-    strategy: str
-    model: VehicleModel
-    time_s: np.ndarray
-    road_m: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    field_T: np.ndarray
-    device_force: np.ndarray
-    desired_force: np.ndarray
-    newton_iterations: int
-    compute_time_s: float
-    seat: tuple = (0.0, 0.0)
-    actuator: FieldActuator = IDEAL_ACTUATOR
-    meta: dict = field(default_factory=dict)
-
-    @property
-    def dt(self) -> float:
-        return float(self.time_s[1] - self.time_s[0])
-
-    @property
-    def corners(self) -> dict:
-        return {name: i for i, name in enumerate(self.model.corner_names)}
-
-    def _dof(self, name):
-        i = self.model.body_dofs.get(name)
-        return None if i is None else i
-
-    @property
-    def body_acceleration(self) -> np.ndarray:
-        """Vertical acceleration at the centre of mass [m/s^2]."""
-        return self.a[:, self._dof("heave")]
-
-    @property
-    def pitch_acceleration(self) -> np.ndarray | None:
-        """Pitch acceleration [rad/s^2] (nose up positive), or None."""
-        i = self._dof("pitch")
-        return None if i is None else self.a[:, i]
-
-    @property
-    def roll_acceleration(self) -> np.ndarray | None:
-        """Roll acceleration [rad/s^2] (left side up positive), or None."""
-        i = self._dof("roll")
-        return None if i is None else self.a[:, i]
-
-    @property
-    def seat_acceleration(self) -> np.ndarray:
-        """Vertical acceleration at the seat point (x, y) from the centre of mass [m/s^2]."""
-        out = self.body_acceleration.copy()
-        x, y = self.seat
-        if self.pitch_acceleration is not None:
-            out = out + x * self.pitch_acceleration
-        if self.roll_acceleration is not None:
-            out = out + y * self.roll_acceleration
-        return out
-
-    def suspension_deflection(self, corner: int) -> np.ndarray:
-        return self.q @ self.model.L[corner]
-
-    def tire_deflection(self, corner: int) -> np.ndarray:
-        return self.q @ self.model.T[corner] - self.road_m[:, corner]
-
-    @functools.cached_property
-    def metrics(self) -> dict:
-        """Every metric of the run (:mod:`msrubber.simulation.metrics`: the quarter car's names, plus
-        rotations and per-corner values), by the same compiled function as Monte Carlo uses."""
-        mdl, dt, f = self.model, self.dt, np.ascontiguousarray
-        counts = not (self.strategy in LAWS and LAWS[self.strategy].code is Law.ACTIVE)
-        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts, mdl.devices)
-        flat, corners = run_metrics(f(self.q), f(self.a), f(self.field_T), f(self.road_m), dt, mdl.L, mdl.T, mdl.k_tire,
-                                    mdl.static_load, mp, _wk_design(dt), _wk_design(dt, "We"))
-        return metrics_dict(mdl, flat, corners)
-
-    def measure(self) -> dict:
-        """The flat metrics of a Monte Carlo run (no per-corner mapping)."""
-        return {k: v for k, v in self.metrics.items() if k != "corners"}
-
-    def summary(self) -> str:
-        """A few lines for the terminal (``msrubber simulate --vehicle``)."""
-        d = self.to_dict()
-        lines = [f"{self.strategy}, {self.model.type} car on {self.meta.get('road_kind', 'the road')} "
-                 f"({self.meta.get('road', '')}), {d['steps']} steps in {d['compute_time_s']:.3f} s"]
-        lines += [f"  {m:30s} RMS {v:.5g}" for m, v in d["rms"].items()]
-        lines += [f"  {c:12s} " + "  ".join(f"{m} {v:.4g}" for m, v in dd["rms"].items())
-                  for c, dd in d["corners"].items()]
-        return "\n".join(lines)
-
-    def to_dict(self) -> dict:
-        """The ``simulate --json`` object for a vehicle."""
-        mt = self.metrics
-        keys_rms = ["body_acceleration", "suspension_deflection", "tire_deflection", "weighted_body_acceleration",
-                    "weighted_seat_acceleration", "dynamic_tire_load"]
-        keys_peak = ["body_acceleration", "suspension_deflection", "tire_deflection", "dynamic_tire_load"]
-        for name in ("pitch", "roll"):
-            if f"{name}_acceleration" in mt:
-                keys_rms += [f"{name}_acceleration", f"weighted_{name}_acceleration"]
-                keys_peak.append(f"{name}_acceleration")
-        duration = float(self.time_s[-1] - self.time_s[0])
-        return {"strategy": self.strategy, "vehicle": self.model.type, "rms": {k: mt[k] for k in keys_rms},
-                "peak": {k: mt[f"peak_{k}"] for k in keys_peak}, "vdv": mt["vdv"],
-                "vibration_total_value": mt["vibration_total_value"], "coil_energy_J": mt["coil_energy_J"],
-                "mean_coil_power_W": mt["coil_energy_J"] / duration, "corners": mt["corners"],
-                "compute_time_s": self.compute_time_s, "newton_iterations": self.newton_iterations,
-                "steps": int(self.time_s.size - 1), "seat_m": list(self.seat), **self.meta}
-
-    def columns(self) -> dict:
-        cols = {"time_s": self.time_s, "body_acceleration_m_s2": self.body_acceleration}
-        if self.pitch_acceleration is not None:
-            cols["pitch_acceleration_rad_s2"] = self.pitch_acceleration
-        if self.roll_acceleration is not None:
-            cols["roll_acceleration_rad_s2"] = self.roll_acceleration
-        cols["seat_acceleration_m_s2"] = self.seat_acceleration
-        for name, i in self.corners.items():
-            cols[f"road_m_{name}"] = self.road_m[:, i]
-            cols[f"suspension_deflection_m_{name}"] = self.suspension_deflection(i)
-            cols[f"tire_deflection_m_{name}"] = self.tire_deflection(i)
-            dev = self.model.devices[i]  # an MR damper's command is a current or a voltage
-            unit = "T" if dev.kind is DeviceKind.MS_RUBBER else dev.command_unit
-            cols[f"{'field' if unit == 'T' else 'command'}_{unit}_{name}"] = self.field_T[:, i]
-            cols[f"device_force_N_{name}"] = self.device_force[:, i]
-            cols[f"desired_force_N_{name}"] = self.desired_force[:, i]
-        return cols
-
-    def to_csv(self, path) -> None:
-        """Write the time series (one column per corner and signal, ``<signal>_<corner>``), atomically."""
-        cols = self.columns()
-        arr = np.column_stack(list(cols.values()))
-        lines = [",".join(cols)] + [",".join(repr(float(v)) for v in row) for row in arr]
-        atomic_write_text(path, "\n".join(lines) + "\n")
-
-
 _WARM: set = set()
 
 
@@ -343,11 +206,16 @@ class VehicleSimulation:
     Parameters
     ----------
     vehicle : str or VehicleModel
-    strategy : str
+    strategy : str or Strategy
         A name of :data:`~msrubber.control.strategies.ALL_STRATEGIES`; every device runs it at its corner,
-        except those named in ``device_strategies``.
-    road : RoadProfile
-        The left-hand track (and the only one of a quarter or half car).
+        except those named in ``device_strategies``. Or, on a one-device vehicle (a quarter car), a
+        :class:`~msrubber.control.strategies.Strategy` object, whose gain row is over the corner's extended
+        state ``[z_s - z_t, z_t - z_g, dz_s/dt, dz_t/dt]`` (Eq. 26; the quarter car's H-infinity design
+        measures any of these); its constants are its own, and ``gain``, ``lqr_gain``, ``force_mode`` and
+        the named laws' constants are not read.
+    road : RoadProfile, optional
+        The left-hand track (and the only one of a quarter or half car). May be left out when every run
+        gives its road to :meth:`measure` (Monte Carlo).
     speed : float
         Vehicle speed [m/s]: the rear axle meets the road ``wheelbase / speed`` after the front one.
     right_road : RoadProfile, optional
@@ -370,8 +238,8 @@ class VehicleSimulation:
     """
 
     vehicle: object
-    strategy: str
-    road: RoadProfile
+    strategy: str | Strategy
+    road: RoadProfile | None = None
     speed: float = 25.0
     right_road: RoadProfile | None = None
     material: MSRubber | None = None
@@ -396,7 +264,11 @@ class VehicleSimulation:
             self.material = MSRubber(get_parameter_set(DEFAULT_MAXWELL))
         if self.material.viscoelastic != "maxwell":
             raise InputError("the vehicle simulation needs the Maxwell model")
-        if self.strategy not in LAWS:
+        if isinstance(self.strategy, Strategy):
+            if self.model.n_devices != 1 or self.device_strategies:
+                raise InputError(f"a {type(self.strategy).__name__} object drives a one-device vehicle; this "
+                                 f"{self.model.type} car has {self.model.n_devices} devices: name the strategy")
+        elif not isinstance(self.strategy, str) or self.strategy not in LAWS:
             raise InputError(f"unknown strategy {self.strategy!r}; choose from {', '.join(LAWS)}")
         if self.force_mode not in ("linear+u", "u"):
             raise InputError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
@@ -412,10 +284,24 @@ class VehicleSimulation:
         self.device_strategy_names()  # unknown names and mixtures are refused now, not at run()
 
     # ------------------------------------------------------------------ kernel arguments
+    @property
+    def strategy_name(self) -> str:
+        """The strategy's name (a :class:`~msrubber.control.strategies.Strategy` object's ``name``)."""
+        return self.strategy.name if isinstance(self.strategy, Strategy) else self.strategy
+
+    @property
+    def counts_coil(self) -> bool:
+        """Whether a field coil works (not under the ideal active law)."""
+        if isinstance(self.strategy, Strategy):
+            return not isinstance(self.strategy, ActiveForce)
+        return not any(LAWS[s].code is Law.ACTIVE for s in self.device_strategy_names())
+
     def device_strategy_names(self) -> tuple:
         """The strategy of every device, in device order: ``strategy`` unless ``device_strategies`` names
         the device (resolved by name here, once, so that the kernel sees only indices)."""
         names = self.model.device_names
+        if isinstance(self.strategy, Strategy):
+            return (self.strategy.name,)
         per = dict(self.device_strategies or {})
         unknown = [k for k in per if k not in names]
         if unknown:
@@ -436,7 +322,7 @@ class VehicleSimulation:
         (``device``) the range is its command range, and ``passive-on`` and ``skyhook`` use its top
         (``passive_field`` and ``skyhook_field`` are an MS rubber's fields [T])."""
         opts = self.inverse_options
-        gain = PAPER_K if self.gain is None else self.gain
+        gain = wang2021.HINF_K if self.gain is None else self.gain
         if device is not None and device.kind is DeviceKind.MR_DAMPER:
             return LawConstants(0.0, float(device.command_max), gain, self.c_sky, self.c_ground, self.hybrid_alpha,
                                 None, None, self.lqr_gain)
@@ -461,6 +347,26 @@ class VehicleSimulation:
                                  f"corner or a full {m} x {k * m} gain")
         G = g.reshape(m, k * m) if g.size == k * m * m and m > 1 else _decentralised(g, m)
         return spec.code, meas, G
+
+    def _object_arrays(self):
+        """The law arrays of a :class:`~msrubber.control.strategies.Strategy` object on a one-device vehicle:
+        its gain row ``Kc`` over ``x = [L q, T q - z_g, b v, v_wheel]`` (the deflection, the tire deflection,
+        the body point's and the wheel's velocities) as one output ``y = Kc x`` with gain 1. The active law's
+        spring is the strategy's ``suspension_stiffness`` (the device's parallel spring plus ``klin``)."""
+        mdl, opts = self.model, self.inverse_options
+        code, sp, Kc = self.strategy.kernel_spec(opts.B_lower, opts.B_upper)
+        Kc = np.asarray(Kc, dtype=float)
+        wheel = np.zeros(mdl.n_dof)
+        wheel[int(np.argmax(mdl.T[0]))] = 1.0
+        Cq = (Kc[0] * mdl.L[0] + Kc[1] * mdl.T[0])[None, :]
+        Cv = (Kc[2] * mdl.body_rows[0] + Kc[3] * wheel)[None, :]
+        Cz = np.array([[-Kc[1]]])
+        klin = float(sp[4])
+        if isinstance(self.strategy, ActiveForce):
+            klin = float(self.strategy.suspension_stiffness) - float(mdl.devices[0].parallel_stiffness)
+        laws = LawArrays(np.array([int(code)]), np.array([sp[0]]), np.array([sp[1]]), np.array([klin]), float(sp[5]),
+                         np.ones((1, 1)), Cq, Cv, Cz)
+        return laws
 
     def _strategy_arrays(self):
         mdl = self.model
@@ -505,19 +411,32 @@ class VehicleSimulation:
         return codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz
 
     def _kernel_arguments(self, dt: float) -> tuple:
-        codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz = self._strategy_arrays()
-        laws = LawArrays(codes, Bconst, Bon, k_lin, 1.0 if self.force_mode == "linear+u" else 0.0, G, Cq, Cv, Cz)
-        return engine_arguments(self.model, laws, self.material, self.inverse_method, self.inverse_options,
+        """Every engine argument after the road and before the start position, built once per simulation and
+        step (Monte Carlo measures many roads of one step)."""
+        key = (dt, *(getattr(self, f.name) for f in fields(self)))  # the objects themselves: no reused ids
+        cached = getattr(self, "_args_cache", None)
+        if cached is not None and cached[0][0] == dt and all(a is b for a, b in zip(cached[0][1:], key[1:])):
+            return cached[1]
+        if isinstance(self.strategy, Strategy):
+            laws = self._object_arrays()
+        else:
+            codes, Bconst, Bon, k_lin, G, Cq, Cv, Cz = self._strategy_arrays()
+            laws = LawArrays(codes, Bconst, Bon, k_lin, 1.0 if self.force_mode == "linear+u" else 0.0, G, Cq, Cv, Cz)
+        args = engine_arguments(self.model, laws, self.material, self.inverse_method, self.inverse_options,
                                 self.integrator, self.actuator, dt)
+        self._args_cache = (key, args)
+        return args
 
     def _prepared(self, road, right_road):
         """The road under every tire, its step, and every argument of the engine after the road."""
         if not isinstance(road, RoadProfile):
             raise InputError(f"the simulation needs a road (a RoadProfile), got {type(road).__name__}")
-        zg = np.ascontiguousarray(road_inputs(self.model, road, self.speed, right_road))
-        if not np.all(np.isfinite(zg)):
-            raise InputError("the road profile has a non-finite sample")
         dt = road.dt
+        if not (math.isfinite(dt) and dt > 0):
+            raise InputError(f"road time step dt = {dt!r} s must be > 0")
+        zg = np.ascontiguousarray(road_inputs(self.model, road, self.speed, right_road))
+        if zg.shape[0] < 2 or not np.all(np.isfinite(zg)):
+            raise InputError("the road profile needs at least two samples, every one finite")
         return zg, dt, self._kernel_arguments(dt) + (start_position(self.model, zg),)
 
     def _failure(self, status: KernelStatus, fail_step: int, fail_residual: float, dt: float) -> ConvergenceError:
@@ -534,8 +453,7 @@ class VehicleSimulation:
             road, right_road = self.road, self.right_road
         zg, dt, args = self._prepared(road, right_road)
         mdl = self.model
-        counts = not any(LAWS[s].code is Law.ACTIVE for s in self.device_strategy_names())
-        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, counts, mdl.devices)
+        mp = metric_parameters(mdl.body_dofs, self.seat, self.actuator, self.counts_coil, mdl.devices)
         flat, corners, _, status, fail_k, fail_res = run_and_measure(
             zg, *args, mp, mdl.static_load, _wk_design(dt), _wk_design(dt, "We"))
         if status != 0:
@@ -556,8 +474,10 @@ class VehicleSimulation:
         if out.status is not KernelStatus.OK:
             raise self._failure(out.status, out.fail_step, out.fail_residual, dt)
         per = self.device_strategy_names()
-        return VehicleResult(self.strategy, self.model, road.time_s, zg, out.q, out.v, out.a, out.field, out.force,
-                             out.desired_force, int(out.iterations.sum()), elapsed, self.seat, self.actuator,
-                             {"dt_s": dt, "road": road.description, "road_kind": road.kind, "speed_m_s": self.speed,
-                              **({"device_strategies": dict(zip(mdl.device_names, per))}
-                                 if self.device_strategies else {})})
+        return VehicleResult(self.strategy_name, self.model, road.time_s, zg, out.q, out.v, out.a, out.field,
+                             out.force, out.desired_force, int(out.iterations.sum()), elapsed, self.seat,
+                             self.actuator, {"dt_s": dt, "road": road.description, "road_kind": road.kind,
+                                             "speed_m_s": self.speed,
+                                             **({"device_strategies": dict(zip(mdl.device_names, per))}
+                                                if self.device_strategies else {})},
+                             counts_coil=self.counts_coil)

@@ -27,22 +27,39 @@ import numpy as np
 
 from .. import __version__
 from .._io import atomic_path, atomic_write_text, ensure_dir, immediate_outputs, read_csv_columns, read_json
+from ..control.laws import uses_hinf_gain
 from ..exceptions import InputError
-from ..materials import MSRubber, MSRubberParameters
-from ..parameter_sets import available_parameter_sets
-from ..vehicle.actuator import FieldActuator
-from ..identification import IdentifiabilityWarning
+from ..experiments import MonteCarloConfig, run_montecarlo
+from ..identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv
 from ..identification.records import read_record_csv
 from ..identification.rig_fit import Frame, fit_records
+from ..materials import MSRubber, MSRubberParameters
 from ..mrdamper.parameters import BoucWenParameters
-from ..vehicle.model import BUILTIN_VEHICLES, builtin_vehicle_spec, vehicle_job_value, with_devices
-from .build import ControlSetup, GainChoice, build_road, design_gain, lqr_gain_for, resolve_parameters, run_strategies
+from ..parameter_sets import available_parameter_sets
+from ..scenario import (
+    ControlSetup,
+    GainChoice,
+    build_road,
+    design_gain,
+    lqr_gain_for,
+    resolve_parameters,
+    run_strategies,
+    strategy_setup,
+)
+from ..vehicle.actuator import FieldActuator
+from ..vehicle.model import (
+    BUILTIN_VEHICLES,
+    builtin_vehicle_spec,
+    load_device,
+    load_vehicle,
+    vehicle_job_value,
+    with_devices,
+)
 from .spec import RoadSpec, Study, load_study
 
 __all__ = ["run_study", "StudyResult", "StageRecord", "study_metrics"]
 
 #: strategies that use the H-infinity gain
-_GAIN_STRATEGIES = ("hinf", "active")
 #: the quarter car's metrics of ``simulate --json``'s ``rms``, plus the coil energy [J]
 _QUARTER_METRICS = ("body_acceleration", "suspension_deflection", "tire_deflection", "weighted_body_acceleration",
                     "dynamic_tire_load")
@@ -88,7 +105,7 @@ class StudyResult:
     """What :func:`run_study` computed and wrote.
 
     ``results[road][strategy][metric]`` is ``{"mean", "ci95", "n"}`` (``ci95`` None for a single run);
-    ``hinf`` the :class:`~msrubber.study.build.GainChoice` as a mapping (None when no strategy needs a
+    ``hinf`` the :class:`~msrubber.scenario.GainChoice` as a mapping (None when no strategy needs a
     gain); ``stages`` the log; ``outputs`` the files written.
     """
 
@@ -169,7 +186,6 @@ def _say(progress):
 def _records_geometry(study: Study, vehicle):
     """The device that converts the study's rig records to the material: ``[material.geometry]``, else the
     vehicle's device (every corner's must then be the same)."""
-    from ..vehicle.model import load_device, load_vehicle
 
     if study.geometry is not None:
         return load_device(study.geometry)
@@ -269,9 +285,6 @@ def _material_stage(study: Study, cache: _Cache, say, vehicle="quarter") -> tupl
         say(f"material: the fit of {Path(study.material_data).name} from the cache")
         return (MSRubberParameters.from_dict(hit["parameters"]), hit["fit"],
                 StageRecord("material", key, "cached", time.perf_counter() - t0, Path(study.material_data).name))
-    import warnings
-
-    from ..identification import IdentifiabilityWarning, fit_msrubber_least_squares, read_modulus_csv
 
     say(f"material: fitting {Path(study.material_data).name} ...")
     data = read_modulus_csv(study.material_data)
@@ -296,7 +309,7 @@ def _vehicle_spec(study: Study):
 
 def _hinf_stage(study: Study, vehicle, cache: _Cache, say) -> tuple[dict | None, StageRecord]:
     t0 = time.perf_counter()
-    if not set(study.strategies) & set(_GAIN_STRATEGIES):
+    if not uses_hinf_gain(study.strategies):
         return None, StageRecord("hinf", "", "skipped", 0.0, "no strategy uses the H-infinity gain")
     key = _hash({"vehicle": vehicle, "gain": study.gain, "alpha": study.alpha, "beta": study.beta,
                  "measure": list(study.measure), "seed": study.hinf_seed, "version": __version__})
@@ -346,8 +359,6 @@ def _single_road(study, road, params, vehicle, model, setup, key, cache, say, me
                 res.to_csv(folder / f"{s}.csv")
                 atomic_write_text(folder / f"{s}.json", json.dumps(res.to_dict(), default=float) + "\n")
 
-        from ..experiments.tuning import strategy_setup
-
         material = MSRubber(params)
         for s in todo:  # each strategy with its tuned constants (control.constants), if any
             st = strategy_setup(s, study.constants[s], setup, vehicle) if study.constants.get(s) else setup
@@ -365,7 +376,6 @@ def _single_road(study, road, params, vehicle, model, setup, key, cache, say, me
 
 def _mc_road(study, road, params, vehicle, model, K, lqr, key, cache, say, metrics, workers, scheduler,
              progress_bars) -> tuple[dict, Path, str]:
-    from ..experiments import MonteCarloConfig, run_montecarlo
 
     folder = cache.folder("road", key)
     status = "cached" if (folder / "summary.json").is_file() and not cache.force else "ran"
@@ -420,7 +430,6 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
     model = None
     vtype = "quarter"
     if vehicle != "quarter":
-        from ..vehicle.model import load_vehicle
 
         model = load_vehicle(vehicle)
         vtype = model.type

@@ -22,12 +22,16 @@ from importlib import resources
 from pathlib import Path
 
 from .._io import read_text
-from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
-from ..control.strategies import MEASUREMENT_ROWS
-from ..exceptions import InputError
+from ..control.laws import uses_hinf_gain
+from ..control.strategies import ALL_STRATEGIES, MEASUREMENT_ROWS, PAPER_STRATEGIES
+from ..exceptions import InputError, MSRubberError
+from ..identification import read_modulus_csv
+from ..identification.records import read_record_csv
 from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
+from ..materials import load_parameters
 from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
-from ..roads import road_from_csv
+from ..roads import iso8608_gq, road_from_csv
+from ..scenario import check_constants
 from ..vehicle.device import MR_DAMPER_PARALLEL_STIFFNESS
 from ..vehicle.model import BUILTIN_VEHICLES, load_vehicle
 
@@ -333,7 +337,6 @@ def _paths(sec: _Section, name: str, base: Path) -> tuple:
 
 def _read_records(paths) -> None:
     """Read rig records now, so that ``study check`` finds what ``study run`` would."""
-    from ..identification.records import read_record_csv
 
     names = [Path(p).name for p in paths]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -507,10 +510,8 @@ def _control(sec: _Section, builtin_quarter: bool, seed: int):
     consts = sec.sub("constants")
     constants = {}
     for s in list(consts.data):
-        if s in ("hinf", "active"):
+        if uses_hinf_gain(s):
             consts.fail(s, consts.raw(s), "the H-infinity gain's weights are control.hinf's alpha and beta")
-        from ..experiments.tuning import check_constants
-
         try:
             constants.update(check_constants({s: consts.raw(s)}, strategies, field_range))
         except InputError as exc:
@@ -541,7 +542,6 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         if sec.has("class") and sec.has("gq"):
             sec.fail("gq", sec.data["gq"], "give either class or gq, not both")
         if sec.has("class"):
-            from ..roads import iso8608_gq
 
             c = sec.text("class", None, tuple("ABCDEFGH"))
             kw["road_class"], kw["gq"] = c, iso8608_gq(c)
@@ -580,11 +580,9 @@ def _read_material(spec: str) -> None:
     if spec in available_parameter_sets():
         return
     if spec.lower().endswith(".json"):
-        from ..materials import load_parameters
 
         load_parameters(spec)
     else:
-        from ..identification import read_modulus_csv
 
         read_modulus_csv(spec)
 
@@ -596,7 +594,6 @@ def _deep(sec: _Section, name: str, value: str, read) -> None:
     except InputError as exc:
         sec.fail(name, sec.data.get(name, value), str(exc))
     except Exception as exc:  # noqa: BLE001 - a reader's own error types (DataError, ParameterError)
-        from ..exceptions import MSRubberError
 
         if not isinstance(exc, MSRubberError):
             raise

@@ -4,11 +4,12 @@ and the full-order optimum that no static gain can beat."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
 
-from ...exceptions import SolverError
+from ...exceptions import GainBoundWarning, SolverError
 from ..plant import ClosedLoopNorm, LTIPlant, closed_loop_hinf_norm, closed_loop_matrices
 from .scaling import _Scaled
 
@@ -37,9 +38,6 @@ def _norm_or_inf(plant: LTIPlant, K, method: str = "auto", check: str = "fast") 
 def _check_gain_unbounded(plants, sc: _Scaled, K, gamma, max_gain_norm, notes) -> None:
     """Warn when the infimum lies at ||K|| -> inf: the norm still falls along the ray of the free part
     (``fixed + t (K - fixed)``, t > 1), or K sits on the gain bound."""
-    import warnings
-
-    from ...exceptions import GainBoundWarning
 
     fixed = sc.structure.fixed
     knorm = float(np.linalg.norm(K))
@@ -99,7 +97,6 @@ def full_order_hinf_gamma(plant: LTIPlant) -> tuple[float | None, str]:
     -------
     (gamma, reason) : (float, "") or (None, why it is not available)
     """
-    import warnings
 
     import control as ct
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,7 +13,7 @@ import numpy as np
 from ...exceptions import InfeasibleError, InputError, SolverError
 from ..plant import _check_gain
 from ..structure import GainStructure
-from .bounds import _check_gain_unbounded, full_order_hinf_gamma, _max_norm, _norm_or_inf
+from .bounds import _check_gain_unbounded, _max_norm, _norm_or_inf, full_order_hinf_gamma
 from .lmi import _lmi_descent, _LMISteps
 from .nonsmooth import _nonsmooth
 from .scaling import BALANCE_CHOICES, _scale
@@ -299,7 +300,6 @@ def synthesize_sof_hinf(
             else:
                 used_balance = f"{sc.balance}+{alt.balance}"
         if workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
 
             with ProcessPoolExecutor(workers) as pool:
                 found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals,

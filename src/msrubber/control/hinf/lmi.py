@@ -4,13 +4,13 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
 from ...exceptions import SolverError
 from .bounds import _max_norm
 from .scaling import _Scaled
-
 
 #: options per SDP solver. SCS, the fallback for the first LMI, is capped in iterations (a count, so the
 #: result does not depend on the machine): uncapped, it took 19 s on COMPleib TG1 and 97 s on AC15 for
@@ -85,8 +85,6 @@ class _LMISteps:
         self.solvers = [self.used]
 
     def _solve(self, prob, positive=True):
-        import warnings
-
         last = None
         for s in self.solvers:
             try:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
+from scipy.optimize import minimize
 
 
 def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math.inf, stats=None):
@@ -99,7 +99,6 @@ def _bfgs_weak_wolfe(f, x0, max_iter=300, tol=1e-9, max_evals=None, target=-math
 
 def _min_norm_in_hull(G: np.ndarray) -> np.ndarray:
     """The shortest vector in the convex hull of the rows of ``G`` (a small QP on the simplex; SLSQP)."""
-    from scipy.optimize import minimize
 
     m = G.shape[0]
     Q = G @ G.T
