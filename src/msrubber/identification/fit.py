@@ -381,61 +381,91 @@ def fit_msrubber_least_squares(
         raise InputError(f"starts = {starts!r} must be >= 1")
     if staging not in ("refit", "paper"):
         raise InputError(f"staging = {staging!r}; choose 'refit' or 'paper'")
-    zero = data.field == 0.0
-    if zero.sum() < 6:
-        raise DataError(f"{data.source}: rounds 1-2 need at least 6 zero-field points, found {int(zero.sum())}")
-    has_field = bool(np.any(~zero))
-    rng = np.random.default_rng(seed)
-    say = progress or (lambda msg: None)
-    M = float(np.median(data.magnitude[zero]))
-    g_max = float(np.max(data.strain_amplitude))
-    f_min, f_max = float(np.min(data.frequency)), float(np.max(data.frequency))
-    B_max = float(np.max(data.field)) if has_field else 1.0
-    rounds: dict[str, RoundResult] = {}
+    st = _Stages(data, starts, np.random.default_rng(seed), weighting, staging, progress or (lambda msg: None))
+    v1, fractional = st.round1()
+    if n_maxwell != "auto" and int(n_maxwell) < 1:
+        raise InputError(f"n_maxwell = {n_maxwell!r} must be >= 1 or 'auto'")
+    v2, nmx, scores = st.round2_choice(n_maxwell, max_maxwell, v1)
+    final = st.round3(v2, nmx)
+    final, names, prob_final, x_final = st.joint(final, nmx, joint)
+    _check_converged(final, names, st.rounds)
+    calibration = {"strain_amplitude": [float(np.min(data.strain_amplitude)), float(np.max(data.strain_amplitude))],
+                   "field_T": [float(np.min(data.field)), float(np.max(data.field))],
+                   "frequency_Hz": [st.f_min, st.f_max]}
+    params = _params_from(final, nmx).with_values(source=f"msrubber fit of {data.source} ({'joint' if joint else 'round 3'})",
+                                                  calibration=calibration)
+    se, ci, corr, cond, warn = _final_uncertainty(prob_final, x_final, names)
+    residuals = data.complex_modulus - MSRubber(params).dynamic_modulus(data.strain_amplitude, data.field,
+                                                                         data.frequency).complex_modulus
+    return FitResult(params, fractional, st.rounds, se, ci, corr, names, cond, warn, nmx, scores, residuals, data,
+                     weighting, time.perf_counter() - t0)
 
-    def run_round(name, mask, fixed, free, nmx, viscoelastic, heuristic, sampler):
-        prob = _Problem(data, mask, fixed, free, nmx, viscoelastic, weighting)
+
+class _Stages:
+    """The rounds of :func:`fit_msrubber_least_squares` on one data set: their shared scales, random starts
+    (one generator, drawn in round order, so a seed gives one fit) and record of :class:`RoundResult`."""
+
+    def __init__(self, data: ModulusData, starts: int, rng, weighting: str, staging: str, say):
+        self.data, self.starts, self.rng, self.weighting, self.staging, self.say = \
+            data, starts, rng, weighting, staging, say
+        self.zero = data.field == 0.0
+        if self.zero.sum() < 6:
+            raise DataError(f"{data.source}: rounds 1-2 need at least 6 zero-field points, found {int(self.zero.sum())}")
+        self.has_field = bool(np.any(~self.zero))
+        self.M = float(np.median(data.magnitude[self.zero]))
+        self.g_max = float(np.max(data.strain_amplitude))
+        self.f_min, self.f_max = float(np.min(data.frequency)), float(np.max(data.frequency))
+        self.B_max = float(np.max(data.field)) if self.has_field else 1.0
+        self.rounds: dict[str, RoundResult] = {}
+        # the paper fixes the friction of round 2 at round 1's values; "refit" frees it again in round 2 (round
+        # 1's fractional element misrepresents Maxwell-type data and pushes the friction into a linear spring,
+        # docs F5)
+        self.friction = ["tau_fmax0", "gamma_half0"]
+
+    def run_round(self, name, mask, fixed, free, nmx, viscoelastic, heuristic, sampler):
+        prob = _Problem(self.data, mask, fixed, free, nmx, viscoelastic, self.weighting)
         xs = [np.array([_to_x(n, heuristic[n]) for n in free])]
-        for _ in range(starts - 1):
+        for _ in range(self.starts - 1):
             s = sampler()
             xs.append(np.array([_to_x(n, s[n]) for n in free]))
         res = prob.solve(xs)
         vals = prob.values(res.x)
         model = prob.model(res.x)
         _, ci_r, corr_r, _, _ = _uncertainty(prob, res.x, free)
-        rounds[name] = RoundResult(name, {n: vals[n] for n in free}, relative_error_percent(prob.G_mea, model),
-                                   int(mask.sum()), float(res.cost), len(xs), ci_r, corr_r)
-        say(f"{name}: relative error {rounds[name].relative_error_percent:.3f} %")
+        self.rounds[name] = RoundResult(name, {n: vals[n] for n in free}, relative_error_percent(prob.G_mea, model),
+                                        int(mask.sum()), float(res.cost), len(xs), ci_r, corr_r)
+        self.say(f"{name}: relative error {self.rounds[name].relative_error_percent:.3f} %")
         return vals, res, prob
 
-    # --- round 1: fractional + friction + spring at zero field
-    free1 = ["mu_e0", "a", "b", "tau_fmax0", "gamma_half0"]
-    heur1 = {"mu_e0": 0.4 * M, "a": 0.2, "b": 0.3 * M, "tau_fmax0": 0.02 * M * g_max, "gamma_half0": 0.02}
-    samp1 = lambda: {"mu_e0": _log_uniform(rng, 0.05 * M, M), "a": rng.uniform(0.05, 0.6),  # noqa: E731
-                     "b": _log_uniform(rng, 0.01 * M, M), "tau_fmax0": _log_uniform(rng, 1e-3 * M * g_max, 0.5 * M * g_max),
-                     "gamma_half0": _log_uniform(rng, 1e-3, 0.2)}
-    v1, _, _ = run_round("round1", zero, {}, free1, 0, "fractional", heur1, samp1)
-    fractional = MSRubberParameters(mu_e0=v1["mu_e0"], tau_fmax0=v1["tau_fmax0"], gamma_half0=v1["gamma_half0"],
-                                    B_s=1.0, delta1=0.0, delta2=0.0, delta3=0.0, a=v1["a"], b=v1["b"],
-                                    source="msrubber fit, round 1 (fractional, zero field)")
+    def round1(self):
+        """Fractional element, friction and spring at zero field."""
+        M, g_max, rng = self.M, self.g_max, self.rng
+        free1 = ["mu_e0", "a", "b", "tau_fmax0", "gamma_half0"]
+        heur1 = {"mu_e0": 0.4 * M, "a": 0.2, "b": 0.3 * M, "tau_fmax0": 0.02 * M * g_max, "gamma_half0": 0.02}
+        samp1 = lambda: {"mu_e0": _log_uniform(rng, 0.05 * M, M), "a": rng.uniform(0.05, 0.6),  # noqa: E731
+                         "b": _log_uniform(rng, 0.01 * M, M),
+                         "tau_fmax0": _log_uniform(rng, 1e-3 * M * g_max, 0.5 * M * g_max),
+                         "gamma_half0": _log_uniform(rng, 1e-3, 0.2)}
+        v1, _, _ = self.run_round("round1", self.zero, {}, free1, 0, "fractional", heur1, samp1)
+        fractional = MSRubberParameters(mu_e0=v1["mu_e0"], tau_fmax0=v1["tau_fmax0"], gamma_half0=v1["gamma_half0"],
+                                        B_s=1.0, delta1=0.0, delta2=0.0, delta3=0.0, a=v1["a"], b=v1["b"],
+                                        source="msrubber fit, round 1 (fractional, zero field)")
+        return v1, fractional
 
-    # --- round 2: N Maxwell + spring at zero field, friction fixed
-    # the paper fixes the friction of round 2 at round 1's values; "refit" frees it again in round 2 (round 1's
-    # fractional element misrepresents Maxwell-type data and pushes the friction into a linear spring, docs F5)
-    friction = ["tau_fmax0", "gamma_half0"]
-    base_fixed = {"B_s": 1.0, "delta1": 0.0, "delta2": 0.0, "delta3": 0.0}
-    if staging == "paper":
-        base_fixed.update({k: v1[k] for k in friction})
-    heur_fric = {"tau_fmax0": 0.02 * M * g_max, "gamma_half0": 0.02}
-
-    def round2(nmx, record_as="round2"):
+    def round2(self, nmx, v1, record_as="round2"):
+        """``nmx`` Maxwell elements and the spring at zero field (the friction fixed at round 1's with the
+        paper's staging)."""
+        M, g_max, rng, f_min, f_max = self.M, self.g_max, self.rng, self.f_min, self.f_max
+        base_fixed = {"B_s": 1.0, "delta1": 0.0, "delta2": 0.0, "delta3": 0.0}
+        if self.staging == "paper":
+            base_fixed.update({k: v1[k] for k in self.friction})
         free = ["mu_e0"] + [f"G{i}" for i in range(1, nmx + 1)] + [f"eta{i}" for i in range(1, nmx + 1)]
-        if staging == "refit":
-            free += friction
+        if self.staging == "refit":
+            free += self.friction
         taus = np.geomspace(1.0 / (2 * np.pi * f_min), 1.0 / (2 * np.pi * f_max), nmx) if nmx > 1 else \
             np.array([1.0 / (2 * np.pi * math.sqrt(f_min * f_max))])
         heur = {"mu_e0": 0.6 * M, **{f"G{i + 1}": 0.3 * M for i in range(nmx)}, **{f"eta{i + 1}": taus[i] for i in range(nmx)},
-                **heur_fric}
+                "tau_fmax0": 0.02 * M * g_max, "gamma_half0": 0.02}
 
         def samp():
             t = np.sort(_log_uniform(rng, 0.1 / (2 * np.pi * f_max), 10.0 / (2 * np.pi * f_min), nmx))[::-1]
@@ -444,67 +474,70 @@ def fit_msrubber_least_squares(
                     "tau_fmax0": _log_uniform(rng, 1e-3 * M * g_max, 0.5 * M * g_max),
                     "gamma_half0": _log_uniform(rng, 1e-3, 0.2)}
 
-        return run_round(record_as, zero, base_fixed, free, nmx, "maxwell", heur, samp)
+        return self.run_round(record_as, self.zero, base_fixed, free, nmx, "maxwell", heur, samp)
 
-    scores: dict[int, float] = {}
-    if n_maxwell == "auto":
-        n_obs = 2 * int(zero.sum())
-        best_n, fits = None, {}
-        for nmx in range(1, max_maxwell + 1):
-            vals, res, prob = round2(nmx, record_as=f"round2_N{nmx}")
-            ssr = 2.0 * res.cost
-            k = 1 + 2 * nmx
-            scores[nmx] = float(n_obs * math.log(max(ssr, 1e-300) / n_obs) + k * math.log(n_obs))
-            fits[nmx] = vals
-            rounds.pop(f"round2_N{nmx}")
-            if best_n is None or scores[nmx] < scores[best_n]:
-                best_n = nmx
-        nmx = int(best_n)
-        v2, _, _ = round2(nmx)
-    else:
-        nmx = int(n_maxwell)
-        if nmx < 1:
-            raise InputError(f"n_maxwell = {n_maxwell!r} must be >= 1 or 'auto'")
-        v2, _, _ = round2(nmx)
-    v2 = _sorted_maxwell(v2, nmx)
+    def round2_choice(self, n_maxwell, max_maxwell: int, v1):
+        """Round 2 with ``n_maxwell`` elements, or with the N of 1..``max_maxwell`` of the lowest BIC
+        (``"auto"``): ``(values sorted by relaxation time, N, {N: BIC})``."""
+        scores: dict[int, float] = {}
+        if n_maxwell == "auto":
+            n_obs = 2 * int(self.zero.sum())
+            best_n = None
+            for nmx in range(1, max_maxwell + 1):
+                _, res, _ = self.round2(nmx, v1, record_as=f"round2_N{nmx}")
+                ssr = 2.0 * res.cost
+                k = 1 + 2 * nmx
+                scores[nmx] = float(n_obs * math.log(max(ssr, 1e-300) / n_obs) + k * math.log(n_obs))
+                self.rounds.pop(f"round2_N{nmx}")
+                if best_n is None or scores[nmx] < scores[best_n]:
+                    best_n = nmx
+            nmx = int(best_n)
+        else:
+            nmx = int(n_maxwell)
+        v2, _, _ = self.round2(nmx, v1)
+        return _sorted_maxwell(v2, nmx), nmx, scores
 
-    # --- round 3: magnetic parameters on all data, round 2 fixed
-    if has_field:
-        free3 = ["B_s", "delta1", "delta2", "delta3"] + (friction if staging == "refit" else [])
+    def round3(self, v2, nmx):
+        """The magnetic parameters on all the data, round 2 fixed (nothing without field data)."""
+        if not self.has_field:
+            return v2
+        B_max, rng, friction = self.B_max, self.rng, self.friction
+        free3 = ["B_s", "delta1", "delta2", "delta3"] + (friction if self.staging == "refit" else [])
         fixed3 = {k: v for k, v in v2.items() if k not in free3}
         heur3 = {"B_s": 0.5 * B_max, "delta1": 5.0, "delta2": 0.5, "delta3": 1.0, **{k: v2[k] for k in friction}}
         samp3 = lambda: {"B_s": _log_uniform(rng, 0.05 * B_max, 3 * B_max), "delta1": _log_uniform(rng, 0.01, 50),  # noqa: E731
                          "delta2": _log_uniform(rng, 0.01, 10), "delta3": _log_uniform(rng, 0.01, 10),
                          **{k: v2[k] * _log_uniform(rng, 0.3, 3.0) for k in friction}}
-        v3, _, _ = run_round("round3", np.ones(len(data), bool), fixed3, free3, nmx, "maxwell", heur3, samp3)
-    else:
-        v3 = v2
-    final = v3
+        v3, _, _ = self.run_round("round3", np.ones(len(self.data), bool), fixed3, free3, nmx, "maxwell", heur3, samp3)
+        return v3
 
-    # --- joint refinement (beyond the paper), from the round-3 result
-    names = ["mu_e0"] + [f"G{i}" for i in range(1, nmx + 1)] + [f"eta{i}" for i in range(1, nmx + 1)] + \
-        ["tau_fmax0", "gamma_half0"] + (["B_s", "delta1", "delta2", "delta3"] if has_field else [])
-    all_mask = np.ones(len(data), bool)
-    prob_final = _Problem(data, all_mask, {k: v for k, v in final.items() if k not in names}, names, nmx, "maxwell", weighting)
-    x_final = np.array([_to_x(n, final[n]) for n in names])
-    if joint:
-        res = prob_final.solve([x_final])
-        if res.cost <= 0.5 * np.sum(prob_final.residuals(x_final) ** 2):
-            x_final = res.x
-        final = _sorted_maxwell(prob_final.values(x_final), nmx)
+    def joint(self, final, nmx, joint: bool):
+        """The joint refinement of every parameter from round 3's result (beyond the paper; kept only if it
+        lowers the cost), and the final problem: ``(values, names, problem, x)``."""
+        data = self.data
+        names = ["mu_e0"] + [f"G{i}" for i in range(1, nmx + 1)] + [f"eta{i}" for i in range(1, nmx + 1)] + \
+            ["tau_fmax0", "gamma_half0"] + (["B_s", "delta1", "delta2", "delta3"] if self.has_field else [])
+        all_mask = np.ones(len(data), bool)
+        prob_final = _Problem(data, all_mask, {k: v for k, v in final.items() if k not in names}, names, nmx, "maxwell",
+                              self.weighting)
         x_final = np.array([_to_x(n, final[n]) for n in names])
-        model = prob_final.model(x_final)
-        rounds["joint"] = RoundResult("joint", {n: final[n] for n in names}, relative_error_percent(prob_final.G_mea, model),
-                                      len(data), float(0.5 * np.sum(prob_final.residuals(x_final) ** 2)), 1)
-        say(f"joint: relative error {rounds['joint'].relative_error_percent:.3f} %")
-    _check_converged(final, names, rounds)
-    calibration = {"strain_amplitude": [float(np.min(data.strain_amplitude)), float(np.max(data.strain_amplitude))],
-                   "field_T": [float(np.min(data.field)), float(np.max(data.field))],
-                   "frequency_Hz": [f_min, f_max]}
-    params = _params_from(final, nmx).with_values(source=f"msrubber fit of {data.source} ({'joint' if joint else 'round 3'})",
-                                                  calibration=calibration)
+        if joint:
+            res = prob_final.solve([x_final])
+            if res.cost <= 0.5 * np.sum(prob_final.residuals(x_final) ** 2):
+                x_final = res.x
+            final = _sorted_maxwell(prob_final.values(x_final), nmx)
+            x_final = np.array([_to_x(n, final[n]) for n in names])
+            model = prob_final.model(x_final)
+            self.rounds["joint"] = RoundResult("joint", {n: final[n] for n in names},
+                                               relative_error_percent(prob_final.G_mea, model), len(data),
+                                               float(0.5 * np.sum(prob_final.residuals(x_final) ** 2)), 1)
+            self.say(f"joint: relative error {self.rounds['joint'].relative_error_percent:.3f} %")
+        return final, names, prob_final, x_final
 
-    # --- uncertainty at the final optimum
+
+def _final_uncertainty(prob_final, x_final, names):
+    """The standard errors, intervals and correlations at the final optimum; a non-finite standard error is
+    refused, and an unbounded interval warned of (:class:`IdentifiabilityWarning`)."""
     se, ci, corr, cond, warn = _uncertainty(prob_final, x_final, names)
     bad = [n for n in names if not math.isfinite(se[n])]
     if bad:
@@ -514,11 +547,8 @@ def fit_msrubber_least_squares(
             msg = f"the 95 % interval of {n} is unbounded: the data do not determine it"
             warn.append(msg)
     for w in warn:
-        warnings.warn(w, IdentifiabilityWarning, stacklevel=2)
-    residuals = data.complex_modulus - MSRubber(params).dynamic_modulus(data.strain_amplitude, data.field,
-                                                                         data.frequency).complex_modulus
-    return FitResult(params, fractional, rounds, se, ci, corr, names, cond, warn, nmx, scores, residuals, data,
-                     weighting, time.perf_counter() - t0)
+        warnings.warn(w, IdentifiabilityWarning, stacklevel=3)
+    return se, ci, corr, cond, warn
 
 
 def _check_converged(values: dict[str, float], names: list[str], rounds: dict) -> None:

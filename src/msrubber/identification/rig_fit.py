@@ -523,18 +523,7 @@ def fit_records(
     """
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
-    if model not in MODELS:
-        raise InputError(f"model = {model!r}; choose one of {', '.join(MODELS)}")
-    if not records:
-        raise InputError("give at least one record to fit")
-    if not (isinstance(n_maxwell, int) and 0 <= n_maxwell <= 6):
-        raise InputError(f"n_maxwell = {n_maxwell!r} must be an integer in 0..6")
-    if not (isinstance(starts, int) and 1 <= starts <= 1000):
-        raise InputError(f"starts = {starts!r} must be an integer in 1..1000")
-    if not (math.isfinite(max_substep) and max_substep > 0):
-        raise InputError(f"max_substep = {max_substep!r} must be > 0 s")
-    if tau_b is not None and not (math.isfinite(tau_b) and 0 <= tau_b <= 10.0):
-        raise InputError(f"tau_b = {tau_b!r} must lie in [0, 10] s")
+    _check_fit_options(model, records, n_maxwell, starts, max_substep, tau_b)
     frame = frame or Frame("material" if model == "msrubber" else "force")
     if model == "bouc-wen" and frame.units != "force":
         raise InputError("the Bouc-Wen model works in force units (N, m): use units='force'")
@@ -544,29 +533,7 @@ def fit_records(
     names = _parameter_names(model, n_maxwell)
     heur = _heuristic(model, inputs, n_maxwell)
     notes = []
-    held = {k: heur[k] for k in _DEFAULT_FIXED[model]}
-    e_lo, e_hi = _levels(inputs)
-    if e_hi == e_lo:
-        for k in _FIELD_PARAMETERS[model]:
-            held[k] = 0.0 if k != "B_s" else heur[k]
-        notes.append(f"every fitted record is at one {'field' if unit == 'T' else 'current'} ({e_hi:g} {unit}): "
-                     f"{', '.join(_FIELD_PARAMETERS[model])} held")
-    if model == "msrubber" and unit == "A":
-        notes.append("the excitation is a coil current without tesla_per_ampere: the field law takes the current "
-                     "in place of the field (B_s in A)")
-    for k, v in (fixed or {}).items():
-        key = "gamma_ratio" if (model == "bouc-wen" and k == "gamma") else k
-        if key not in names:
-            raise InputError(f"unknown parameter {k!r} to hold; the {model} model has {', '.join(names)}")
-        if not (isinstance(v, (int, float)) and math.isfinite(v)):
-            raise InputError(f"held parameter {k} = {v!r} is not a finite number")
-        held[key] = float(v)
-    if model == "bouc-wen" and "gamma_ratio" in held and "gamma" in (fixed or {}):
-        beta = held.get("beta")
-        if beta is None:
-            raise InputError("holding gamma needs beta held too (it is fitted as gamma/beta)")
-        held["gamma_ratio"] = held["gamma_ratio"] / beta
-    _check_held(model, heur, held, n_maxwell)
+    held = _held_parameters(model, names, heur, fixed, inputs, unit, n_maxwell, notes)
     switching = any(i.switches for i in inputs)
     tau_identified = tau_b is None and switching
     if not tau_identified:
@@ -579,40 +546,10 @@ def fit_records(
     if not free:
         raise InputError("every parameter is held; nothing to fit")
     scale_load = max(np.max(np.abs(i.measured)) for i in inputs)
-    lo = np.array([_box(n, heur[n], scale_load)[0] for n in free])
-    hi = np.array([_box(n, heur[n], scale_load)[1] for n in free])
-    x_h = np.array([_to_x(n, heur[n]) for n in free])
-    xs = [np.clip(x_h, lo, hi)]
-    if starts > 1:  # SCREEN times as many candidates as starts, of which the best by objective are run
-        u = qmc.Halton(len(free), scramble=True, seed=seed).random(SCREEN * (starts - 1))
-        for row in u:
-            x = x_h.copy()
-            for j, n in enumerate(free):
-                if n == "gamma_ratio":  # starts in the hysteretic regime 0 <= gamma <= beta
-                    x[j] = row[j]
-                elif n == "f0":
-                    x[j] = (2.0 * row[j] - 1.0) * 0.05 * scale_load
-                else:
-                    x[j] = x_h[j] + (2.0 * row[j] - 1.0) * _SPREAD
-            xs.append(np.clip(x, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)))
+    lo, hi, xs = _search_starts(free, heur, scale_load, starts, seed)
     prob = _Problem(model, inputs, held, free, n_maxwell, max_substep, workers)
     try:
-        if len(xs) > starts:
-            screened = [float(np.sum(prob.residuals(x) ** 2)) for x in xs[1:]]
-            xs = [xs[0]] + [xs[1 + k] for k in np.argsort(screened, kind="stable")[: starts - 1]]
-        best = None
-        for k, x0 in enumerate(xs):
-            try:
-                res = least_squares(prob.residuals, x0, bounds=(lo, hi), method="trf", x_scale=1.0, xtol=1e-10,
-                                    ftol=1e-10, gtol=1e-10, max_nfev=max_nfev)
-            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
-                continue
-            if np.all(np.isfinite(res.fun)) and (best is None or res.cost < best.cost):
-                best = res
-            say(f"start {k + 1}/{len(xs)}: objective {2 * res.cost:.5g} (best {2 * best.cost:.5g})"
-                if best is not None else f"start {k + 1}/{len(xs)}: failed")
-        if best is None:
-            raise SolverError(f"least squares failed from every start (free parameters: {', '.join(free)})")
+        best, xs = _best_start(prob, xs, lo, hi, starts, max_nfev, say)
         se, ci, _, _, warn = _uncertainty(prob, best.x, free, _from_x, _dv_dx, jacobian=best.jac)
         values = prob.values(best.x)
         prob.failures = {}
@@ -647,6 +584,95 @@ def fit_records(
         relative_rms_error=errors(inputs, fitted_forces), validation_relative_rms_error=errors(checks, check_forces),
         warnings=warn, frame=frame, excitation_unit=unit, n_maxwell=n_maxwell, starts=len(xs), seed=seed,
         cost=float(2 * best.cost), elapsed_s=time.perf_counter() - t0, notes=notes, predictions=predictions)
+
+
+def _check_fit_options(model, records, n_maxwell, starts, max_substep, tau_b) -> None:
+    """Refuse an unknown model, no records, or an option out of its range (:func:`fit_records`)."""
+    if model not in MODELS:
+        raise InputError(f"model = {model!r}; choose one of {', '.join(MODELS)}")
+    if not records:
+        raise InputError("give at least one record to fit")
+    if not (isinstance(n_maxwell, int) and 0 <= n_maxwell <= 6):
+        raise InputError(f"n_maxwell = {n_maxwell!r} must be an integer in 0..6")
+    if not (isinstance(starts, int) and 1 <= starts <= 1000):
+        raise InputError(f"starts = {starts!r} must be an integer in 1..1000")
+    if not (math.isfinite(max_substep) and max_substep > 0):
+        raise InputError(f"max_substep = {max_substep!r} must be > 0 s")
+    if tau_b is not None and not (math.isfinite(tau_b) and 0 <= tau_b <= 10.0):
+        raise InputError(f"tau_b = {tau_b!r} must lie in [0, 10] s")
+
+
+def _held_parameters(model, names, heur, fixed, inputs, unit, n_maxwell, notes) -> dict:
+    """The parameters held: the model's defaults, the field law's when every record is at one excitation,
+    and the user's ``fixed`` (a Bouc-Wen ``gamma`` held as gamma/beta); ``notes`` gets why."""
+    held = {k: heur[k] for k in _DEFAULT_FIXED[model]}
+    e_lo, e_hi = _levels(inputs)
+    if e_hi == e_lo:
+        for k in _FIELD_PARAMETERS[model]:
+            held[k] = 0.0 if k != "B_s" else heur[k]
+        notes.append(f"every fitted record is at one {'field' if unit == 'T' else 'current'} ({e_hi:g} {unit}): "
+                     f"{', '.join(_FIELD_PARAMETERS[model])} held")
+    if model == "msrubber" and unit == "A":
+        notes.append("the excitation is a coil current without tesla_per_ampere: the field law takes the current "
+                     "in place of the field (B_s in A)")
+    for k, v in (fixed or {}).items():
+        key = "gamma_ratio" if (model == "bouc-wen" and k == "gamma") else k
+        if key not in names:
+            raise InputError(f"unknown parameter {k!r} to hold; the {model} model has {', '.join(names)}")
+        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise InputError(f"held parameter {k} = {v!r} is not a finite number")
+        held[key] = float(v)
+    if model == "bouc-wen" and "gamma_ratio" in held and "gamma" in (fixed or {}):
+        beta = held.get("beta")
+        if beta is None:
+            raise InputError("holding gamma needs beta held too (it is fitted as gamma/beta)")
+        held["gamma_ratio"] = held["gamma_ratio"] / beta
+    _check_held(model, heur, held, n_maxwell)
+    return held
+
+
+def _search_starts(free, heur, scale_load, starts: int, seed: int):
+    """The search box of the free parameters and the starts: the records' scales, then ``SCREEN (starts - 1)``
+    seeded scrambled-Halton points around them (``(lo, hi, xs)``, in the search coordinates)."""
+    lo = np.array([_box(n, heur[n], scale_load)[0] for n in free])
+    hi = np.array([_box(n, heur[n], scale_load)[1] for n in free])
+    x_h = np.array([_to_x(n, heur[n]) for n in free])
+    xs = [np.clip(x_h, lo, hi)]
+    if starts > 1:  # SCREEN times as many candidates as starts, of which the best by objective are run
+        u = qmc.Halton(len(free), scramble=True, seed=seed).random(SCREEN * (starts - 1))
+        for row in u:
+            x = x_h.copy()
+            for j, n in enumerate(free):
+                if n == "gamma_ratio":  # starts in the hysteretic regime 0 <= gamma <= beta
+                    x[j] = row[j]
+                elif n == "f0":
+                    x[j] = (2.0 * row[j] - 1.0) * 0.05 * scale_load
+                else:
+                    x[j] = x_h[j] + (2.0 * row[j] - 1.0) * _SPREAD
+            xs.append(np.clip(x, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)))
+    return lo, hi, xs
+
+
+def _best_start(prob, xs, lo, hi, starts: int, max_nfev: int, say):
+    """Screen the candidate starts by objective (keeping ``starts``), run least squares from each, and return
+    the best result with the starts run."""
+    if len(xs) > starts:
+        screened = [float(np.sum(prob.residuals(x) ** 2)) for x in xs[1:]]
+        xs = [xs[0]] + [xs[1 + k] for k in np.argsort(screened, kind="stable")[: starts - 1]]
+    best = None
+    for k, x0 in enumerate(xs):
+        try:
+            res = least_squares(prob.residuals, x0, bounds=(lo, hi), method="trf", x_scale=1.0, xtol=1e-10,
+                                ftol=1e-10, gtol=1e-10, max_nfev=max_nfev)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            continue
+        if np.all(np.isfinite(res.fun)) and (best is None or res.cost < best.cost):
+            best = res
+        say(f"start {k + 1}/{len(xs)}: objective {2 * res.cost:.5g} (best {2 * best.cost:.5g})"
+            if best is not None else f"start {k + 1}/{len(xs)}: failed")
+    if best is None:
+        raise SolverError(f"least squares failed from every start (free parameters: {', '.join(prob.free)})")
+    return best, xs
 
 
 def predict_record(result_or_params, record: RigRecord, *, model: str | None = None, frame: Frame | None = None,

@@ -129,6 +129,46 @@ LMI_DESCENT_MAX_STATES = 6
 LMI_AUTO_ITERATIONS = 20
 
 
+def _initial_gain(plants, st, K0, seed, max_gain_norm) -> np.ndarray:
+    """The design's first gain: a stabilising one found (:func:`stabilizing_gain`), or the given ``K0``
+    checked against the structure, the gain bound and stability."""
+    if K0 is None:
+        return stabilizing_gain(plants, seed=seed, max_gain_norm=max_gain_norm, structure=st)
+    K_init = _check_gain(plants[0], K0)
+    gap = st.violation(K_init)
+    if gap > 1e-12 * max(1.0, float(np.max(np.abs(st.fixed)))):
+        i, j = (int(v) for v in np.argwhere((np.abs(K_init - st.fixed) == gap) & ~st.mask)[0])
+        raise InputError(f"the initial gain breaks the structure: K0[{i}][{j}] = {K_init[i, j]!r}, fixed at "
+                         f"{st.fixed[i, j]!r}")
+    if max_gain_norm is not None and np.linalg.norm(K_init) > max_gain_norm:
+        raise InputError(f"the initial gain has ||K|| = {np.linalg.norm(K_init):.6g} > max_gain_norm = {max_gain_norm:g}")
+    alpha = _max_abscissa(plants, K_init)
+    if not alpha < 0:
+        raise InfeasibleError(f"the initial gain does not stabilise the plant (spectral abscissa {alpha:.4g} 1/s)")
+    return K_init
+
+
+def _certified_best(plants, st, candidates):
+    """Certify the candidates ``(value, K, refined)`` independently (python-control) in the order of their
+    own values and keep the best stable one: ``(worst plant's norm, K, refined, every plant's norm, own
+    value)``. A candidate whose value exceeds a certified one by more than the two norm computations can
+    differ (1e-6 relative; they agree to about 1e-9) cannot win and is not certified."""
+    best = None
+    for value, K, refined in sorted(candidates, key=lambda c: c[0] if math.isfinite(c[0]) else math.inf):
+        if best is not None and not value <= best[0].norm * (1 + 1e-6):
+            break
+        K = st.fixed + np.where(st.mask, K, 0.0)  # exactly the fixed values (scaling round-off)
+        certs = [_norm_or_inf(p, K, method="control", check="thorough") for p in plants]
+        if not all(c.stable and math.isfinite(c.norm) for c in certs):
+            continue
+        worst = max(certs, key=lambda c: c.norm)
+        if best is None or worst.norm < best[0].norm:
+            best = (worst, K, refined, certs, value)
+    if best is None:
+        raise SolverError("the H-infinity norm could not be computed for any candidate gain")
+    return best
+
+
 def synthesize_sof_hinf(
     plant,
     K0=None,
@@ -258,20 +298,7 @@ def synthesize_sof_hinf(
     st = _as_structure(structure, d["nu"], d["ny"])
     sc = _scale(plants, st, "auto" if balance == "both" else balance)
     used_balance = sc.balance
-    if K0 is None:
-        K_init = stabilizing_gain(plants, seed=seed, max_gain_norm=max_gain_norm, structure=st)
-    else:
-        K_init = _check_gain(plants[0], K0)
-        gap = st.violation(K_init)
-        if gap > 1e-12 * max(1.0, float(np.max(np.abs(st.fixed)))):
-            i, j = (int(v) for v in np.argwhere((np.abs(K_init - st.fixed) == gap) & ~st.mask)[0])
-            raise InputError(f"the initial gain breaks the structure: K0[{i}][{j}] = {K_init[i, j]!r}, fixed at "
-                             f"{st.fixed[i, j]!r}")
-        if max_gain_norm is not None and np.linalg.norm(K_init) > max_gain_norm:
-            raise InputError(f"the initial gain has ||K|| = {np.linalg.norm(K_init):.6g} > max_gain_norm = {max_gain_norm:g}")
-        alpha = _max_abscissa(plants, K_init)
-        if not alpha < 0:
-            raise InfeasibleError(f"the initial gain does not stabilise the plant (spectral abscissa {alpha:.4g} 1/s)")
+    K_init = _initial_gain(plants, st, K0, seed, max_gain_norm)
     init_gamma = _max_norm(plants, K_init)
     if not math.isfinite(init_gamma):
         raise InfeasibleError("the initial gain does not stabilise the plant, or its norm cannot be computed")
@@ -300,7 +327,6 @@ def synthesize_sof_hinf(
             else:
                 used_balance = f"{sc.balance}+{alt.balance}"
         if workers > 1:
-
             with ProcessPoolExecutor(workers) as pool:
                 found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals,
                                                           max_gain_norm, alt, pool)
@@ -308,23 +334,7 @@ def synthesize_sof_hinf(
             found, evaluations, n_starts = _nonsmooth(sc, given, restarts, samples, seed, max_evals, max_gain_norm,
                                                       alt)
         candidates += found
-    # certify the candidates independently (python-control) in the order of their own values and keep
-    # the best stable one; a candidate whose value exceeds a certified one by more than the two norm
-    # computations can differ (1e-6 relative; they agree to about 1e-9) cannot win and is not certified
-    best = None
-    for value, K, refined in sorted(candidates, key=lambda c: c[0] if math.isfinite(c[0]) else math.inf):
-        if best is not None and not value <= best[0].norm * (1 + 1e-6):
-            break
-        K = st.fixed + np.where(st.mask, K, 0.0)  # exactly the fixed values (scaling round-off)
-        certs = [_norm_or_inf(p, K, method="control", check="thorough") for p in plants]
-        if not all(c.stable and math.isfinite(c.norm) for c in certs):
-            continue
-        worst = max(certs, key=lambda c: c.norm)
-        if best is None or worst.norm < best[0].norm:
-            best = (worst, K, refined, certs, value)
-    if best is None:
-        raise SolverError("the H-infinity norm could not be computed for any candidate gain")
-    cert, K, refined, certs, own = best
+    cert, K, refined, certs, own = _certified_best(plants, st, candidates)
     if math.isfinite(own) and cert.norm > own * (1 + 1e-5):
         # the optimiser's checked norm was low at this gain (a peak that neither AB13DD nor the Hamiltonian
         # check resolved): the design may have been drawn towards it, so say so
