@@ -27,7 +27,6 @@ def plot_boxplots(per_realisation, strategies, metrics, path, title=""):
         plt.setp(ax.get_xticklabels(), rotation=45, ha="right", rotation_mode="anchor", fontsize=8)
         ax.grid(True, axis="y", alpha=0.3)
     if title:
-
         fig.suptitle(wrap_title(title, 120))
     _save(fig, path)
     plt.close(fig)

@@ -20,7 +20,6 @@ def plot_frequency_responses(cols, labels, path, title=None):
         ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     if title:
-
         fig.suptitle(wrap_title(title, 100))
     fig.tight_layout()
     with atomic_path(path) as tmp:

@@ -430,7 +430,6 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
     model = None
     vtype = "quarter"
     if vehicle != "quarter":
-
         model = load_vehicle(vehicle)
         vtype = model.type
     hinf, rec = _hinf_stage(study, vehicle if model is None else model, cache, say)

@@ -542,7 +542,6 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         if sec.has("class") and sec.has("gq"):
             sec.fail("gq", sec.data["gq"], "give either class or gq, not both")
         if sec.has("class"):
-
             c = sec.text("class", None, tuple("ABCDEFGH"))
             kw["road_class"], kw["gq"] = c, iso8608_gq(c)
         else:
@@ -580,10 +579,8 @@ def _read_material(spec: str) -> None:
     if spec in available_parameter_sets():
         return
     if spec.lower().endswith(".json"):
-
         load_parameters(spec)
     else:
-
         read_modulus_csv(spec)
 
 
