@@ -235,17 +235,24 @@ def _build_road(kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=Fal
                          detrend=detrend)
 
 
-def _gain(gain: str, seed: int):
+def _gain(gain: str, seed: int, vehicle="quarter"):
+    """The hinf/active gain of ``--gain``: the published K (at every corner), two numbers (at every corner), or
+    a design (:func:`msrubber.scenario.design_gain`): for the paper's quarter car (``"quarter"``; with one
+    device, decentralised is the full design) or a vehicle model, centralised or decentralised (each device
+    on its own corner's tire deflection and body velocity), bounded at 1e5 in plant units (docs V2)."""
+    quarter = isinstance(vehicle, str) and vehicle == "quarter"
     if gain == "paper":
         return wang2021.HINF_K
-    if gain in ("design", "decentralised", "lmi"):  # one device: decentralised is the full design
+    if gain in ("design", "decentralised", "lmi"):
         from ..scenario import design_gain
 
-        return tuple(np.ravel(design_gain("quarter", "lmi" if gain == "lmi" else "design", seed=seed).K))
+        option = ("lmi" if gain == "lmi" else "design") if quarter else gain
+        K = np.ravel(design_gain(vehicle, option, seed=seed).K)
+        return tuple(K) if quarter else K.tolist()
     vals = FLOATS.convert(gain, None, None)
     if len(vals) != 2:
-        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2",
-                                 param_hint="--gain")
+        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2"
+                                 + ("" if quarter else " for every corner"), param_hint="--gain")
     return vals
 
 
@@ -303,19 +310,3 @@ def _ms_rubber_device(device_file, why: str):
     return device
 
 
-def _vehicle_gain(gain, seed, model):
-    """The hinf/active gain of a vehicle: the published K at every corner, two numbers for every corner, a
-    centralised design for the vehicle plant, or a decentralised one (each device on its own corner's tire
-    deflection and body velocity); designs are bounded at 1e5 in plant units (docs V2)."""
-    if gain == "paper":
-        return wang2021.HINF_K
-    if gain in ("design", "decentralised", "lmi"):
-        from ..scenario import design_gain
-
-        return np.ravel(design_gain(model, gain, seed=seed).K).tolist()
-    vals = FLOATS.convert(gain, None, None)
-    if len(vals) != 2:
-        raise click.BadParameter(f"{gain!r}: give 'paper', 'design', 'decentralised', 'lmi' or two gains K1,K2 for "
-                                 "every corner",
-                                 param_hint="--gain")
-    return vals

@@ -9,7 +9,7 @@ from ..limits import MAX_FIELD_T, MAX_REALIZATIONS
 from ..parameter_sets import wang2021
 from ._base import (
     cli, _device_strategies, DURATION, _emit_json, _gain, GQ, LawChoice, _load_params, _out_dir,
-    Quantity, _quiet_option, SEED, SPEED, TIME_STEP, _track_options, _vehicle_gain,
+    Quantity, _quiet_option, SEED, SPEED, TIME_STEP, _track_options,
 )
 
 
@@ -65,7 +65,7 @@ def _mc_config(strategies, realizations, speed_kmh, road_class, gq, duration, se
                                 duration=duration, seed=seed, K=tuple(_gain(gain, seed)))
     # a vehicle file: the job reads it once and stores its content, an MR damper's parameter file inlined (the
     # job's hash covers both)
-    K = _vehicle_gain(gain, seed, load_vehicle(vehicle)) if uses_hinf_gain(names) else wang2021.HINF_K
+    K = _gain(gain, seed, load_vehicle(vehicle)) if uses_hinf_gain(names) else wang2021.HINF_K
     return MonteCarloConfig(strategies=tuple(names), realizations=realizations, speed_kmh=speed_kmh, gq=g,
                             duration=duration, seed=seed, K=K, vehicle=vehicle, tracks=tracks,
                             seat=(0.0, 0.0) if seat is None else tuple(seat),

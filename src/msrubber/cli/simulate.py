@@ -9,7 +9,7 @@ from ..control.laws import uses_hinf_gain
 from ..parameter_sets import wang2021
 from ._base import (
     _build_road, cli, _device_strategies, _emit_json, _gain, LawChoice, _load_params, _out_dir, _out_file,
-    Quantity, _quiet_option, _road_options, SEED, _vehicle_gain, _vehicle_options,
+    Quantity, _quiet_option, _road_options, SEED, _vehicle_options,
 )
 
 
@@ -72,16 +72,13 @@ def road(kind, road_class, gq, speed_kmh, duration, dt, seed, out, classify, det
         click.echo(cl.summary())
 
 
-def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                      inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, per_device=None,
-                      detrend=False):
-    from ..materials import MSRubber
+def _vehicle_roads(model, rd, road_kind, road_class, gq, speed_kmh, seed, tracks, right_road, detrend):
+    """``(left, right, speed [m/s])`` of a vehicle on the road options: a full car on a random road gets two
+    tracks, ``--right-road`` a full car's right track; a vehicle with several axles on a road file needs
+    the speed."""
     from ..roads import iso8608_gq, random_road_pair, road_from_csv
-    from ..vehicle.model import load_vehicle
-    from ..simulation.vehicle import track_width, vehicle_lqr_gain
-    from ..scenario import ControlSetup, build_simulation
+    from ..simulation.vehicle import track_width
 
-    model = load_vehicle(vehicle)
     if road_kind == "bump":
         speed = 25.0 if speed_kmh is None else speed_kmh / 3.6
     elif road_kind == "random":
@@ -99,26 +96,7 @@ def _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_km
     elif model.type == "full" and road_kind == "random":
         g = iso8608_gq(road_class) if road_class else (wang2021.RANDOM_ROAD["gq"] if gq is None else gq)
         rd, right = random_road_pair(g, speed, float(rd.time_s[-1]), rd.dt, seed, tracks, track_width=track_width(model))
-    used = {strategy, *(per_device or {}).values()}
-    K = _vehicle_gain(gain, seed, model) if uses_hinf_gain(used) else None
-    lqr = vehicle_lqr_gain(model) if "lqr" in used else None
-    setup = ControlSetup(K=K, lqr_K=lqr, force_mode=force_mode, inverse_method=inverse_method, actuator=actuator,
-                         seat=(0.0, 0.0) if seat is None else seat, device_strategies=per_device or None)
-    res = build_simulation(strategy, rd, material=MSRubber(_load_params(params, "maxwell")), vehicle=model,
-                           setup=setup, speed=speed, right=right, integrator=integ).run()
-    if out:
-        res.to_csv(out)
-    if plot:
-        from ..plotting.simulation import plot_vehicle_responses
-
-        plot_vehicle_responses({strategy: res}, plot, title=f"{strategy}, {model.type} car on {rd.kind}: {rd.description}")
-    d = res.to_dict()
-    if K is not None:
-        d["K"] = np.asarray(K, dtype=float).ravel().tolist()
-    if as_json:
-        _emit_json(d)
-        return
-    click.echo(res.summary())
+    return rd, right, speed
 
 
 @cli.command()
@@ -171,34 +149,44 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
     """Simulate a car with MS-rubber suspensions (Newmark-beta with Newton, Sec. 4.1): the paper's quarter
     car by default, or a half or full car (--vehicle), each device under the strategy at its corner."""
     from ..materials import MSRubber
-    from ..simulation import IntegratorOptions
     from ..scenario import ControlSetup, build_simulation, lqr_gain_for
+    from ..simulation import IntegratorOptions
     from ..vehicle.actuator import FieldActuator
+    from ..vehicle.model import load_vehicle
 
     actuator = FieldActuator(tau_B=tau_b, slew_rate=slew_rate)
     if detrend and road_kind in ("bump", "random"):
         raise click.UsageError(f"--detrend is for a road file; the {road_kind} road has no grade")
     rd = _build_road(road_kind, road_class, gq, speed_kmh, duration, dt, seed, detrend=detrend)
     integ = IntegratorOptions(newton_tol=newton_tol, newton_max=newton_max, tangent=tangent)
-    if vehicle != "quarter" or right_road is not None or seat is not None or device_strategy:
-        _simulate_vehicle(vehicle, strategy, rd, road_kind, road_class, gq, speed_kmh, seed, params, gain, force_mode,
-                          inverse_method, integ, actuator, tracks, right_road, seat, out, plot, as_json, device_strategy,
-                          detrend)
-        return
-    K = _gain(gain, seed) if uses_hinf_gain(strategy) else wang2021.HINF_K
-    setup = ControlSetup(K=K, lqr_K=lqr_gain_for() if strategy == "lqr" else None, force_mode=force_mode,
-                         inverse_method=inverse_method, actuator=actuator)
-    res = build_simulation(strategy, rd, material=MSRubber(_load_params(params, "maxwell")), setup=setup,
-                           integrator=integ).run()
+    # the paper's quarter car (its strategy object may measure any state), unless a vehicle option asks for the
+    # general form
+    paper_car = vehicle == "quarter" and right_road is None and seat is None and not device_strategy
+    car = "quarter" if paper_car else load_vehicle(vehicle)
+    speed, right = 25.0, None
+    if not paper_car:
+        rd, right, speed = _vehicle_roads(car, rd, road_kind, road_class, gq, speed_kmh, seed, tracks, right_road,
+                                          detrend)
+    used = {strategy, *(device_strategy or {}).values()}
+    K = _gain(gain, seed, car) if uses_hinf_gain(used) else (wang2021.HINF_K if paper_car else None)
+    setup = ControlSetup(K=K, lqr_K=lqr_gain_for(car) if "lqr" in used else None, force_mode=force_mode,
+                         inverse_method=inverse_method, actuator=actuator, seat=(0.0, 0.0) if seat is None else seat,
+                         device_strategies=device_strategy or None)
+    res = build_simulation(strategy, rd, material=MSRubber(_load_params(params, "maxwell")), vehicle=car, setup=setup,
+                           speed=speed, right=right, integrator=integ).run()
     if out:
         res.to_csv(out)
     if plot:
-        from ..plotting import plot_responses
+        from ..plotting.simulation import plot_responses, plot_vehicle_responses
 
-        plot_responses({strategy: res}, plot, title=f"{strategy} on {rd.kind}: {rd.description}")
+        if paper_car:
+            plot_responses({strategy: res}, plot, title=f"{strategy} on {rd.kind}: {rd.description}")
+        else:
+            plot_vehicle_responses({strategy: res}, plot,
+                                   title=f"{strategy}, {car.type} car on {rd.kind}: {rd.description}")
     d = res.to_dict()
-    if uses_hinf_gain(strategy):
-        d["K"] = list(K)
+    if uses_hinf_gain(used):
+        d["K"] = np.asarray(K, dtype=float).ravel().tolist()
     if as_json:
         _emit_json(d)
         return
