@@ -38,9 +38,16 @@ from .vehicle.device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 from .vehicle.model import VEHICLE_MAX_GAIN_NORM, load_vehicle, quarter_vehicle, vehicle_hinf_plant
 from .vehicle.quarter_car import WANG2021_QUARTER_CAR
 
-__all__ = ["Scenario", "build", "resolve_parameters", "quarter_plant", "design_gain", "GainChoice", "lqr_gain_for",
+__all__ = ["Scenario", "build", "is_paper_car", "resolve_parameters", "quarter_plant", "design_gain", "GainChoice", "lqr_gain_for",
            "build_road", "ControlSetup", "build_simulation", "run_strategies", "paper_bump", "paper_random_road",
            "QUICK_DESIGN", "tunables", "check_constants", "strategy_setup"]
+
+
+def is_paper_car(vehicle) -> bool:
+    """Whether ``vehicle`` names the paper's quarter car (``"quarter"``, Sec. 3.2), which runs its strategy as
+    a :class:`~msrubber.control.strategies.Strategy` object and designs on the paper's plant (Eqs. 19-27);
+    any other vehicle (a built-in name, a file, a mapping or a model) runs the law table at each corner."""
+    return isinstance(vehicle, str) and vehicle == "quarter"
 
 
 def resolve_parameters(spec: str | None, model: str = "maxwell") -> MSRubberParameters:
@@ -132,7 +139,7 @@ def design_gain(vehicle="quarter", gain="design", *, alpha: float = wang2021.HIN
     :data:`~msrubber.vehicle.model.VEHICLE_MAX_GAIN_NORM` in plant units, docs V2). ``quick`` uses
     :data:`QUICK_DESIGN` (for tuning, which redesigns the gain for every candidate).
     """
-    quarter = isinstance(vehicle, str) and vehicle == "quarter"
+    quarter = is_paper_car(vehicle)
     if quarter:
         plant, model, bound, structure = quarter_plant(alpha, beta, measure, device), None, None, None
     else:
@@ -168,7 +175,7 @@ def lqr_gain_for(vehicle="quarter", alpha: float = wang2021.HINF_ALPHA, beta: fl
     """The ``lqr`` strategy's state feedback: on the quarter car's full state with the H-infinity weights
     (``rho`` weighs the control, :func:`~msrubber.control.lqr_gain`), or on a vehicle's [q, q']
     (:func:`~msrubber.simulation.vehicle.vehicle_lqr_gain`)."""
-    if isinstance(vehicle, str) and vehicle == "quarter":
+    if is_paper_car(vehicle):
         return lqr_gain(LTIPlant(**hinf_plant_matrices(alpha=alpha, beta=beta, measure=ALL_STATES)), rho=rho).ravel()
     return vehicle_lqr_gain(load_vehicle(vehicle), alpha=alpha, beta=beta, rho=rho)
 
@@ -269,7 +276,7 @@ class Scenario:
     @property
     def quarter(self) -> bool:
         """Whether the vehicle is the paper's quarter car (``"quarter"``)."""
-        return isinstance(self.vehicle, str) and self.vehicle == "quarter"
+        return is_paper_car(self.vehicle)
 
 
 def build(scenario: Scenario) -> VehicleSimulation:

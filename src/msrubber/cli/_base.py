@@ -240,12 +240,12 @@ def _gain(gain: str, seed: int, vehicle="quarter"):
     a design (:func:`msrubber.scenario.design_gain`): for the paper's quarter car (``"quarter"``; with one
     device, decentralised is the full design) or a vehicle model, centralised or decentralised (each device
     on its own corner's tire deflection and body velocity), bounded at 1e5 in plant units (docs V2)."""
-    quarter = isinstance(vehicle, str) and vehicle == "quarter"
+    from ..scenario import design_gain, is_paper_car
+
+    quarter = is_paper_car(vehicle)
     if gain == "paper":
         return wang2021.HINF_K
     if gain in ("design", "decentralised", "lmi"):
-        from ..scenario import design_gain
-
         option = ("lmi" if gain == "lmi" else "design") if quarter else gain
         K = np.ravel(design_gain(vehicle, option, seed=seed).K)
         return tuple(K) if quarter else K.tolist()

@@ -25,7 +25,8 @@ from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
-from ..scenario import ControlSetup, build_simulation, check_constants, design_gain, lqr_gain_for, strategy_setup
+from ..scenario import (ControlSetup, build_simulation, check_constants, design_gain, is_paper_car, lqr_gain_for,
+                        strategy_setup)
 from ..simulation import METRICS
 from ..simulation.vehicle import VehicleSimulation, track_width
 from ..vehicle import MSRubberDevice
@@ -163,7 +164,7 @@ class MonteCarloConfig:
         if len(seat) != 2 or not all(math.isfinite(v) and abs(v) <= 10 for v in seat):
             raise InputError(f"seat = {self.seat!r} must be two finite numbers (x, y) within 10 m [m]")
         object.__setattr__(self, "seat", seat)
-        if isinstance(self.vehicle, str) and self.vehicle == "quarter":
+        if is_paper_car(self.vehicle):
             return None
         if isinstance(self.vehicle, VehicleModel):
             raise InputError("vehicle: pass a name, a vehicle file's path or its mapping (a job is stored as JSON)")
@@ -189,7 +190,7 @@ class MonteCarloConfig:
         K = np.asarray(self.K, dtype=float)
         d["K"] = K.ravel().tolist() if K.size == 2 else K.tolist()
         d["lqr_K"] = None if self.lqr_K is None else np.asarray(self.lqr_K, dtype=float).tolist()
-        if isinstance(self.vehicle, str) and self.vehicle == "quarter":
+        if is_paper_car(self.vehicle):
             for k in ("vehicle", "tracks", "seat"):  # the paper's car: the job (and its hash) as before vehicles
                 del d[k]
         else:
@@ -450,7 +451,7 @@ def run_sweep(base: MonteCarloConfig, grid: list[tuple[str, list[float]]], worke
     if redesign not in ("design", "decentralised"):
         raise InputError(f"redesign = {redesign!r}; choose 'design' or 'decentralised'")
     if any(n in ("alpha", "beta") for n in names):
-        quarter = base.vehicle_name == "quarter" and isinstance(base.vehicle, str)
+        quarter = is_paper_car(base.vehicle)
         for pt in points:
             vals = dict(zip(names, pt))
             ab = (vals.get("alpha", 4.0), vals.get("beta", 10.0))

@@ -37,7 +37,7 @@ from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, che
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
-from ..scenario import ControlSetup, build_simulation, check_constants, strategy_setup, tunables
+from ..scenario import ControlSetup, build_simulation, check_constants, is_paper_car, strategy_setup, tunables
 from ..simulation.vehicle import track_width
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
@@ -130,7 +130,7 @@ class EvaluationSetup:
 
     @property
     def quarter(self) -> bool:
-        return isinstance(self.vehicle, str) and self.vehicle == "quarter"
+        return is_paper_car(self.vehicle)
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -166,7 +166,7 @@ def _roads(setup_json: str) -> tuple:
     speed = s["speed_kmh"] / 3.6
     out = []
     model = None
-    if s["vehicle"] != "quarter":
+    if not is_paper_car(s["vehicle"]):
         model = load_vehicle(s["vehicle"])
     for i in range(int(s["realizations"]) + int(s.get("extra", 0))):
         seed = task_seed(s["seed"], i)
@@ -202,7 +202,7 @@ def _simulation(setup: dict, strategy: str, values: dict):
                                                                               "damping")}, **dkw})
     vehicle = setup["vehicle"]
     model = vehicle
-    if vehicle != "quarter":
+    if not is_paper_car(vehicle):
         model = load_vehicle(vehicle)
     K = setup.get("gain")
     if uses_hinf_gain(strategy) and K is None and "alpha" not in values and "beta" not in values:

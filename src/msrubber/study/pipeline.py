@@ -41,6 +41,7 @@ from ..scenario import (
     GainChoice,
     build_road,
     design_gain,
+    is_paper_car,
     lqr_gain_for,
     resolve_parameters,
     run_strategies,
@@ -429,7 +430,7 @@ def run_study(study: Study | str | Path, out_dir=None, *, workers: int | None = 
     stages.append(rec)
     model = None
     vtype = "quarter"
-    if vehicle != "quarter":
+    if not is_paper_car(vehicle):
         model = load_vehicle(vehicle)
         vtype = model.type
     hinf, rec = _hinf_stage(study, vehicle if model is None else model, cache, say)
