@@ -337,7 +337,6 @@ def tunables(strategy: str, field_range_T=wang2021.FIELD_RANGE_T) -> tuple[Tunab
     return law(strategy).tunables_for(field_range_T)
 
 
-
 def check_constants(constants, strategies, field_range_T=wang2021.FIELD_RANGE_T) -> dict:
     """Validate tuned constants ``{strategy: {name: value}}`` against :func:`tunables` (names, bounds) and
     the strategies that run; returns them as plain floats.
@@ -366,7 +365,6 @@ def check_constants(constants, strategies, field_range_T=wang2021.FIELD_RANGE_T)
                 raise InputError(f"{s}.{name} = {v!r} must be a number in [{t.low:g}, {t.high:g}] {t.unit}")
             out[s][name] = float(v)
     return out
-
 
 
 @functools.lru_cache(maxsize=256)

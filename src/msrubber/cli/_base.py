@@ -201,8 +201,6 @@ def _inverse_model_options(f):
     return f
 
 
-
-
 def _road_options(f):
     f = click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the random road's phases.")(f)
     f = click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True, help="Time step [s] (sampling 1/dt).")(f)
@@ -308,5 +306,3 @@ def _ms_rubber_device(device_file, why: str):
     if device.type_name != "ms-rubber":
         raise click.BadParameter(f"{device_file!r} is an {device.type_name} device; {why}", param_hint="--device")
     return device
-
-

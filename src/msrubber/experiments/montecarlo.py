@@ -39,7 +39,6 @@ __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize"
            "run_sweep", "SweepResult"]
 
 
-
 @dataclass(frozen=True)
 class MonteCarloConfig:
     """Arguments of a Monte Carlo job (everything that changes the numbers).

@@ -149,7 +149,6 @@ def exportable_laws() -> tuple:
     return tuple(k for k, v in LAWS.items() if not (v.whole_vehicle or v.full_state))
 
 
-
 def _law_block(law: MountLaw, opts: InverseOptions, device: MSRubberDevice) -> str:
     code, field, gain = law.arrays(opts)
     sensors = "\n".join(f"#define MSR_SENSOR_{n.upper().replace('-', '_')} {i}" for i, n in enumerate(SENSORS))

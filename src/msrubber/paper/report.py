@@ -145,7 +145,6 @@ def _figures(c: _Context) -> None:
             r.to_csv(d / "timeseries" / f"{road}_{s}.csv")
 
 
-
 @_artifact
 def _table_csvs(c: _Context) -> None:
     """Tables 1-2 beside ours (CSV)."""
@@ -177,7 +176,6 @@ def _hinf_json(c: _Context) -> None:
                 "lmi_K": rep.design.lmi_K.ravel().tolist(), "paper_gamma": ref.HINF["gamma"], "paper_K": list(ref.HINF["K"]),
                 "paper_K_norm": rep.paper_K_norm, "K_used_in_simulations": list(rep.K_used), "gain": rep.gain}
     atomic_write_text(d / "hinf.json", json.dumps(hinf_out, indent=2) + "\n")
-
 
 
 @_section

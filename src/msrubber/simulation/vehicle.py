@@ -62,7 +62,6 @@ def track_width(model: VehicleModel) -> float:
     return float(abs(model.body_rows[0, col] - model.body_rows[1, col]))
 
 
-
 def vehicle_sensors(model: VehicleModel, measure=("tire-deflection", "body-velocity")):
     """Sensor matrices over the kernel's state: ``y = Cq q + Cv v + Cz z_g``, one block per corner in the
     order of ``measure`` (corner-major: all of corner 1, then corner 2, ...)."""

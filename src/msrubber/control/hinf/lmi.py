@@ -17,6 +17,7 @@ from .scaling import _Scaled
 #: one SDP, whose answer the nonsmooth stage did not need (it starts from the stabilising gain as well)
 SDP_SOLVER_OPTIONS = {"SCS": {"max_iters": 5000}}
 
+
 class _LMISteps:
     """The LMI problems of the coordinate descent, compiled once (cvxpy parameters, DPP): one Lyapunov
     matrix per plant, one gain and one bound for all; the structure's fixed entries are equalities."""
