@@ -507,6 +507,14 @@ MUTATIONS = [
              (FM,)),
     Mutation("corner-law-gain-slot", "control/laws.py", "gain[SENSORS.index(s)] = v", "gain[SENSORS.index(s) - 1] = v",
              (FM,)),
+    # --- the one configuration schema (issue 27): one rule at every door, a file's key and line
+    Mutation("schema-open-bound-closed", "schema.py", "(v <= low if low_open else v < low)", "(v < low)",
+             (U + "test_schema.py",)),
+    Mutation("json-array-index-stuck", "schema.py", "i, k = i + 1, k + 1", "i, k = i + 1, k", (U + "test_schema.py",)),
+    Mutation("vehicle-error-key-lost", "vehicle/model.py", 'return _keyed(message, getattr(exc, "key", None) or key)',
+             "return _keyed(message, key)", (U + "test_schema.py",)),
+    Mutation("cli-option-own-bounds", "cli/_base.py", 'TAU_B = Quantity.of("tau_B")', 'TAU_B = Quantity("s", 0.0, 10.0)',
+             (U + "test_schema.py",)),
     Mutation("numba-cache-key", "_numba.py", "            h.update(data)\n", "            pass\n",
              (F + "test_hardening.py::test_cache_key_follows_every_kernel_source",)),
 ]

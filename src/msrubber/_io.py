@@ -315,9 +315,11 @@ def _json_constant(s: str):
     raise ValueError(f"{s} is not a number in JSON")
 
 
-def read_json(path: str | os.PathLike[str], what: str = "JSON file", error: type[MSRubberError] = DataError):
+def read_json(path: str | os.PathLike[str], what: str = "JSON file", error: type[MSRubberError] = DataError,
+              with_text: bool = False):
     """Parse a JSON file read by :func:`read_text`; numbers are finite doubles (no NaN, no Infinity, no
-    400-digit integers).
+    400-digit integers). With ``with_text``, ``(data, text)``: the text gives a key's line
+    (:func:`msrubber.schema.json_key_lines`).
 
     Raises
     ------
@@ -326,7 +328,8 @@ def read_json(path: str | os.PathLike[str], what: str = "JSON file", error: type
     """
     text = read_text(path, what, error)
     try:
-        return json.loads(text, parse_float=_json_float, parse_int=_json_int, parse_constant=_json_constant)
+        data = json.loads(text, parse_float=_json_float, parse_int=_json_int, parse_constant=_json_constant)
+        return (data, text) if with_text else data
     except json.JSONDecodeError as exc:
         raise error(f"{path}: the {what} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except ValueError as exc:

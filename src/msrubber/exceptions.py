@@ -11,6 +11,7 @@ __all__ = [
     "MSRubberError",
     "ParameterError",
     "InputError",
+    "ConfigError",
     "DataError",
     "ConvergenceError",
     "InfeasibleError",
@@ -35,6 +36,16 @@ class ParameterError(MSRubberError, ValueError):
 
 class InputError(MSRubberError, ValueError):
     """A call argument (strain amplitude, field, frequency, time step, ...) is invalid."""
+
+
+class ConfigError(InputError):
+    """A configuration value (of a study or vehicle file, a command-line option or an API configuration)
+    breaks its rule in :mod:`msrubber.schema`. ``key`` names it (a key path or an option), ``line`` is its
+    line in ``origin`` (1-based; None where there is no file)."""
+
+    def __init__(self, message: str, key: str | None = None, line: int | None = None, origin: str | None = None):
+        super().__init__(message)
+        self.key, self.line, self.origin = key, line, origin
 
 
 class DataError(MSRubberError, ValueError):

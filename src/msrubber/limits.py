@@ -86,10 +86,12 @@ def _finite_float(name: str, value, unit: str, error) -> float:
     return v
 
 
-def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False, error=InputError) -> float | int:
+def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False, error=InputError,
+                        key: str | None = None) -> float | int:
     """A vehicle or device value of ``kind`` (a key of :data:`VEHICLE_LIMITS`) as a number within its
     limits; ``allow_zero`` admits 0 below the lowest positive value (a parallel spring or damper that is
-    absent). ``layers`` must be an integer. A JSON boolean or string is not a number.
+    absent). ``layers`` must be an integer. A JSON boolean or string is not a number. The error carries
+    ``key`` (default ``name``), the value's key path in its file, so that a file's reader can add the line.
 
     Raises
     ------
@@ -97,6 +99,12 @@ def check_vehicle_value(name: str, value, kind: str, *, allow_zero: bool = False
         (or ``error``) naming the value, its unit and the limit that it breaks.
     """
     unit, low, high = VEHICLE_LIMITS[kind]
+
+    def error(message, _error=error):
+        exc = _error(message)
+        exc.key = name if key is None else key
+        return exc
+
     if isinstance(value, bool) or isinstance(value, (str, bytes)) or value is None:
         raise error(f"{name} = {value!r} is not a number [{unit}]")
     if kind == "layers":

@@ -30,6 +30,7 @@ from .inverse import InverseOptions
 from .materials import MSRubber, MSRubberParameters, load_parameters
 from .parameter_sets import DEFAULT_FRACTIONAL, DEFAULT_MAXWELL, available_parameter_sets, get_parameter_set, wang2021
 from .roads import RoadProfile, bump_road, random_road, random_road_pair, road_from_csv
+from .schema import check, check_field_range, check_seat
 from .simulation import IntegratorOptions
 from .simulation.vehicle import VehicleSimulation, track_width, vehicle_lqr_gain
 from .vehicle import hinf_plant_matrices
@@ -229,6 +230,12 @@ class ControlSetup:
     seat: tuple = (0.0, 0.0)
     device_strategies: dict | None = None
     constants: dict = field(default_factory=dict)
+
+    def __post_init__(self):  # the shared values by the one schema (msrubber.schema)
+        check_field_range("field_range_T", self.field_range_T)
+        check("force_mode", self.force_mode)
+        check("inverse_method", self.inverse_method)
+        check_seat("seat", self.seat)
 
     @property
     def inverse_options(self) -> InverseOptions:

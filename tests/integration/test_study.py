@@ -143,7 +143,7 @@ BROKEN = [
     (BASE + '\n[vehicle]\ntype = "bus"\n', "vehicle.type", "choose one of"),
     (BASE + '\n[vehicle]\nseat = [0.5, 0.1]\n', "vehicle.seat", "half or full car"),
     (BASE + '\n[actuator]\ntau_b = -1.0\n', "actuator.tau_b", ">= 0"),
-    (BASE + '\n[simulation]\ndt = 0.0\n', "simulation.dt", "> 0"),
+    (BASE + '\n[simulation]\ndt = 0.0\n', "simulation.dt", ">= 1e-07 s"),
     (BASE.replace('[[roads]]\nname = "b"\nkind = "bump"\n', ''), "roads", "at least one"),
     (BASE + '\nspeed_kmh = \n', "", "not valid TOML"),
     (BASE.replace('kind = "bump"', 'kind = "bump"\nheight = 0.04\nheigth = 0.05'), "roads[0].heigth",

@@ -9,8 +9,8 @@ import click
 import numpy as np
 
 from ..control.laws import LawNames
-from ..limits import MAX_FIELD_T, MAX_SEED, MAX_SPEED_KMH, MIN_DT_S
 from ..parameter_sets import wang2021
+from ..schema import FIELDS, FORCE_MODES, INVERSE_METHODS, TRACKS, number_rule
 
 
 class LawChoice(click.Choice):
@@ -34,30 +34,29 @@ PAPER_FIELDS = (0.0, 0.17, 0.34, 0.51, 0.68, 0.83)
 PAPER_FREQUENCIES = (1, 2, 5, 10, 20, 30, 40, 50, 60, 70, 80)
 
 
-def _bounds_text(unit, low, high, low_open, high_open) -> str:
-    parts = []
-    if low is not None:
-        parts.append(f"{'>' if low_open else '>='} {low:g}")
-    if high is not None:
-        parts.append(f"{'<' if high_open else '<='} {high:g}")
-    return " and ".join(parts) + (f" {unit}" if unit and unit != "-" else "")
-
-
 class Quantity(click.ParamType):
-    """A finite float with its unit and physical bounds (NaN, inf and out-of-range values are refused)."""
+    """A finite float with its unit and physical bounds (NaN, inf and out-of-range values are refused), by
+    the one rule of :func:`msrubber.schema.number_rule`; :meth:`of` takes a shared value's bounds from
+    :data:`msrubber.schema.FIELDS`."""
 
     name = "FLOAT"
 
-    def __init__(self, unit: str, low=None, high=None, low_open=False, high_open=False):
+    def __init__(self, unit: str, low=None, high=None, low_open=False, high_open=False, allow_inf=False):
         self.unit, self.low, self.high, self.low_open, self.high_open = unit, low, high, low_open, high_open
+        self.allow_inf = allow_inf
+
+    @classmethod
+    def of(cls, name: str) -> Quantity:
+        """The option type of the shared value ``name`` (a key of :data:`msrubber.schema.FIELDS`)."""
+        f = FIELDS[name]
+        return cls(f.unit, f.low, f.high, low_open=f.low_open, allow_inf=f.allow_inf)
 
     def check(self, v: float, raw, param, ctx) -> float:
-        if not np.isfinite(v):
-            self.fail(f"{raw!r} is not a finite number", param, ctx)
-        if (self.low is not None and (v < self.low or (self.low_open and v == self.low))) or \
-                (self.high is not None and (v > self.high or (self.high_open and v == self.high))):
-            self.fail(f"{v!r} must be {_bounds_text(self.unit, self.low, self.high, self.low_open, self.high_open)}",
-                      param, ctx)
+        _, why = number_rule(v, self.unit, self.low, self.high, self.low_open, False, self.allow_inf)
+        if why is None and self.high_open and self.high is not None and v == self.high:
+            why = f"must be < {self.high:g}" + (f" {self.unit}" if self.unit else "")
+        if why is not None:
+            self.fail(f"{v!r} {why}" if why != "must be finite" else f"{raw!r} is not a finite number", param, ctx)
         return v
 
     def convert(self, value, param, ctx):
@@ -93,12 +92,20 @@ class FloatList(Quantity):
 
 
 FLOATS = FloatList()
-SEED = click.IntRange(0, MAX_SEED)
-TIME_STEP = Quantity("s", low=MIN_DT_S, high=1.0)
-DURATION = Quantity("s", low=0.0, low_open=True)
-SPEED = Quantity("km/h", low=0.0, low_open=True, high=MAX_SPEED_KMH)
-GQ = Quantity("m^3", low=0.0, low_open=True, high=1.0)
-FIELD = Quantity("T", low=0.0, high=MAX_FIELD_T)
+# the shared values: the one schema's bounds (msrubber.schema.FIELDS)
+SEED = click.IntRange(FIELDS["seed"].low, FIELDS["seed"].high)
+TIME_STEP = Quantity.of("dt")
+DURATION = Quantity.of("duration")
+SPEED = Quantity.of("speed_kmh")
+GQ = Quantity.of("gq")
+FIELD = Quantity.of("B_lower")
+FIELD_UPPER = Quantity.of("B_upper")
+TAU_B = Quantity.of("tau_B")
+SLEW_RATE = Quantity.of("slew_rate")
+TESLA_PER_AMPERE = Quantity.of("tesla_per_ampere")
+WEIGHT = {"alpha": Quantity.of("alpha"), "beta": Quantity.of("beta")}
+FORCE_MODE = click.Choice(FORCE_MODES)
+INVERSE_METHOD = click.Choice(INVERSE_METHODS)
 
 
 def _out_file(ctx, param, value):
@@ -189,13 +196,13 @@ def _inverse_model_options(f):
                      help="Robust method: fields scanned for sign changes.")(f)
     f = click.option("--tol", type=Quantity("T", 0.0, 1.0, low_open=True), default=1e-6, show_default=True,
                      help="Tolerance on the field [T].")(f)
-    f = click.option("--b-upper", type=Quantity("T", 0.0, MAX_FIELD_T, low_open=True), default=wang2021.FIELD_RANGE_T[1], show_default=True,
+    f = click.option("--b-upper", type=FIELD_UPPER, default=wang2021.FIELD_RANGE_T[1], show_default=True,
                      help="Upper field bound [T].")(f)
     f = click.option("--b-lower", type=FIELD, default=0.0, show_default=True, help="Lower field bound [T], >= 0.")(f)
     f = click.option("--params", "params", default=None, metavar="FILE.json|NAME",
                      help="Material parameters (Maxwell model): a JSON file or a built-in set name. "
                           "Default: wang2021-round3.")(f)
-    f = click.option("--method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True,
+    f = click.option("--method", type=INVERSE_METHOD, default="robust", show_default=True,
                      help="bisection: the paper's Eqs. (12)-(18); robust: grid scan + Brent, root nearest the "
                           "previous field.")(f)
     return f
@@ -285,7 +292,7 @@ def _track_options(f):
     f = click.option("--seat", default=None, callback=_seat, metavar="X,Y",
                      help="Seat point [m] from the centre of mass (x forward, y left): its Wk-weighted vertical "
                           "acceleration and the point vibration total value (half and full car).")(f)
-    f = click.option("--tracks", type=click.Choice(["identical", "independent", "correlated"]), default="correlated",
+    f = click.option("--tracks", type=click.Choice(TRACKS), default="correlated",
                      show_default=True,
                      help="Full car on a random road: the right track the same as the left, independent, or "
                           "correlated by the isotropic coherence of Dodds & Robson (1973) over the track width.")(f)

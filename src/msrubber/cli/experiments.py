@@ -5,12 +5,10 @@ from __future__ import annotations
 import click
 
 from ..control.laws import uses_hinf_gain
-from ..limits import MAX_FIELD_T, MAX_REALIZATIONS
+from ..limits import MAX_REALIZATIONS
 from ..parameter_sets import wang2021
-from ._base import (
-    cli, _device_strategies, DURATION, _emit_json, _gain, GQ, LawChoice, _load_params, _out_dir,
-    Quantity, _quiet_option, SEED, SPEED, TIME_STEP, _track_options,
-)
+from ._base import (DURATION, FIELD_UPPER, GQ, SEED, SPEED, TIME_STEP, LawChoice, Quantity, _device_strategies,
+    _emit_json, _gain, _load_params, _out_dir, _quiet_option, _track_options, cli)
 
 
 def _mc_options(f):
@@ -134,7 +132,7 @@ def _search_options(f):
                      help="Local worker processes (default: all cores).")(f)
     f = click.option("--params", "params", default=None, metavar="FILE.json|NAME",
                      help="Material parameters (Maxwell model). Default: wang2021-round3.")(f)
-    f = click.option("--b-upper", type=Quantity("T", 0.0, MAX_FIELD_T, low_open=True),
+    f = click.option("--b-upper", type=FIELD_UPPER,
                      default=wang2021.FIELD_RANGE_T[1], show_default=True,
                      help="Upper bound of the device's field range [T].")(f)
     f = click.option("--dt", type=TIME_STEP, default=1e-3, show_default=True, help="Time step [s].")(f)

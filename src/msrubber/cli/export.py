@@ -7,10 +7,8 @@ import math
 import click
 
 from ..parameter_sets import wang2021
-from ._base import (
-    cli, _emit_json, _gain, _inverse_model_options, _inverse_options, LawChoice, _load_params, _ms_rubber_device,
-    _out_dir, _out_file, Quantity, TIME_STEP,
-)
+from ._base import (FORCE_MODE, SLEW_RATE, TAU_B, TIME_STEP, LawChoice, _emit_json, _gain, _inverse_model_options,
+    _inverse_options, _load_params, _ms_rubber_device, _out_dir, _out_file, cli)
 
 
 @cli.group()
@@ -47,7 +45,7 @@ def _export_law_options(f):
     f = click.option("--predictor", type=click.Choice(["newmark", "rate"]), default="newmark", show_default=True,
                      help="The inverse model's predicted deflection: with Newmark's acceleration (msrubber's "
                           "engine), or without it (a host whose rates do not follow Newmark's relations).")(f)
-    f = click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
+    f = click.option("--force-mode", type=FORCE_MODE, default="linear+u", show_default=True,
                      help="Desired-force laws: the rubber supplies 8000 N/m * deflection + u, or u alone (docs S3).")(f)
     f = click.option("--constant", "constants", multiple=True, callback=_constants_option, metavar="NAME=VALUE",
                      help=f"A constant of the law ({', '.join(_CONSTANT_NAMES)}; [N s/m], [-], [T]); repeatable.")(f)
@@ -62,9 +60,9 @@ def _export_law_options(f):
 
 def _export_step_options(f):
     """The exported material's update and the field actuator (export c and export fmu)."""
-    f = click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
+    f = click.option("--slew-rate", type=SLEW_RATE, default=0.0, show_default=True,
                      help="Actuator slew limit [T/s] (0: none).")(f)
-    f = click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=0.0, show_default=True,
+    f = click.option("--tau-b", "tau_b", type=TAU_B, default=0.0, show_default=True,
                      help="Actuator lag [s] (0: none).")(f)
     return click.option("--maxwell-update", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
                         help="exact: exact for linear strain over a step; paper: Eq. (6) as printed.")(f)

@@ -6,13 +6,13 @@ import click
 import numpy as np
 
 from ..parameter_sets import wang2021
-from ._base import cli, _emit_json, FLOATS, _out_file, Quantity, SEED
+from ._base import FLOATS, SEED, WEIGHT, Quantity, _emit_json, _out_file, cli
 
 
 @cli.command()
-@click.option("--alpha", type=Quantity("", 0.0, 1e6), default=4.0, show_default=True,
+@click.option("--alpha", type=WEIGHT["alpha"], default=4.0, show_default=True,
               help="Weight of the suspension deflection in z [-] (quarter car only).")
-@click.option("--beta", type=Quantity("", 0.0, 1e6), default=10.0, show_default=True,
+@click.option("--beta", type=WEIGHT["beta"], default=10.0, show_default=True,
               help="Weight of the tire deflection in z [-] (quarter car only).")
 @click.option("--measure", default="tire-deflection,body-velocity", show_default=True,
               help="Measured outputs y, comma-separated, from: suspension-deflection, tire-deflection, "
@@ -65,7 +65,13 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
     in [m] or [m/s], so K is in [N/m] and [N s/m]. full_order_gamma is the full-order optimum
     (hinfsyn), the bound that no controller beats, where the plant is regular (else null).
     """
-    from ..control import LTIPlant, closed_loop_hinf_norm, load_plant, load_structure, synthesize_sof_hinf
+    from ..control import (
+        LTIPlant,
+        closed_loop_hinf_norm,
+        load_plant,
+        load_structure,
+        synthesize_sof_hinf,
+    )
 
     quarter_car = not plant_files
     extra = {}

@@ -7,7 +7,8 @@ import json
 import click
 import numpy as np
 
-from ._base import cli, _emit_json, _jsonable, _ms_rubber_device, _out_dir, _out_file, Quantity, _quiet_option, SEED
+from ._base import (SEED, TAU_B, TESLA_PER_AMPERE, Quantity, _emit_json, _jsonable, _ms_rubber_device, _out_dir,
+    _out_file, _quiet_option, cli)
 
 
 @cli.group()
@@ -106,7 +107,7 @@ def _held(ctx, param, values):
               help="Geometry: thickness of one layer [m].")
 @click.option("--layer-area", type=Quantity("m^2", 0.0, 10.0, low_open=True), default=None,
               help="Geometry: sheared area of one layer [m^2].")
-@click.option("--tesla-per-ampere", type=Quantity("T/A", 0.0, 100.0, low_open=True), default=None,
+@click.option("--tesla-per-ampere", type=TESLA_PER_AMPERE, default=None,
               help="Converts a current_A column into the field [T]. Without it the MS-rubber field law takes the "
                    "current in place of the field (B_s in A).")
 @click.option("--validate", "validate", multiple=True, type=click.Path(dir_okay=False), metavar="FILE.csv",
@@ -115,7 +116,7 @@ def _held(ctx, param, values):
               help="Maxwell elements of the MS-rubber model.")
 @click.option("--fix", "fixed", multiple=True, callback=_held, metavar="NAME=VALUE",
               help="Hold a parameter at a value (repeatable). Bouc-Wen holds A=301 and n=2 unless given.")
-@click.option("--tau-b", "tau_b", type=Quantity("s", 0.0, 10.0), default=None,
+@click.option("--tau-b", "tau_b", type=TAU_B, default=None,
               help="Hold the actuator's lag at this value [s]. Default: identified if a record switches its current "
                    "or field, else 0.")
 @click.option("--starts", type=click.IntRange(1, 1000), default=8, show_default=True,
@@ -141,9 +142,9 @@ def fit_records_cmd(files, out, model, units, device_file, layers, stacks, layer
     import warnings as _warnings
 
     from .._io import atomic_write_text
+    from ..identification.fit import IdentifiabilityWarning
     from ..identification.records import read_record_csv
     from ..identification.rig_fit import Frame, fit_records
-    from ..identification.fit import IdentifiabilityWarning
     from ..vehicle.model import load_device
 
     geometry = (layers, stacks, layer_thickness, layer_area)

@@ -7,10 +7,9 @@ import numpy as np
 
 from ..control.laws import uses_hinf_gain
 from ..parameter_sets import wang2021
-from ._base import (
-    _build_road, cli, _device_strategies, _emit_json, _gain, LawChoice, _load_params, _out_dir, _out_file,
-    Quantity, _quiet_option, _road_options, SEED, _vehicle_options,
-)
+from ._base import (FORCE_MODE, INVERSE_METHOD, SEED, SLEW_RATE, TAU_B, LawChoice, Quantity, _build_road,
+    _device_strategies, _emit_json, _gain, _load_params, _out_dir, _out_file, _quiet_option, _road_options,
+    _vehicle_options, cli)
 
 
 @cli.command()
@@ -104,9 +103,9 @@ def _vehicle_roads(model, rd, road_kind, road_class, gq, speed_kmh, seed, tracks
               help="Road: the bump, a random road, or a CSV profile (time_s or distance_m, elevation_m).")
 @click.option("--strategy", type=LawChoice(), default="hinf", show_default=True,
               help="Control strategy: the paper's five (Sec. 4) or continuous skyhook, groundhook, hybrid, LQR.")
-@click.option("--tau-b", type=Quantity("s", 0.0, 1e3), default=0.0, show_default=True,
+@click.option("--tau-b", type=TAU_B, default=0.0, show_default=True,
               help="Field actuator time constant [s] (first-order lag; 0 = the paper's instant field).")
-@click.option("--slew-rate", type=Quantity("T/s", 0.0, 1e9), default=0.0, show_default=True,
+@click.option("--slew-rate", type=SLEW_RATE, default=0.0, show_default=True,
               help="Field slew-rate limit [T/s] (0 = none).")
 @_road_options
 @click.option("--params", "params", default=None, metavar="FILE.json|NAME",
@@ -116,9 +115,9 @@ def _vehicle_roads(model, rd, road_kind, road_class, gq, speed_kmh, seed, tracks
                    "design (for a half or full car: centralised, every device on every corner's sensors), a "
                    "decentralised design (each device on its own corner's sensors), our LMI gain, or two numbers "
                    "[N/m, N s/m].")
-@click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
+@click.option("--force-mode", type=FORCE_MODE, default="linear+u", show_default=True,
               help="hinf: the rubber supplies 8000 N/m * deflection + u, or u alone (docs S3).")
-@click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True,
+@click.option("--inverse-method", type=INVERSE_METHOD, default="robust", show_default=True,
               help="Inverse model of the hinf strategy.")
 @click.option("--tangent", type=click.Choice(["analytic", "fd"]), default="analytic", show_default=True,
               help="Newton tangent of the rubber force: from the material kernel or by finite differences.")
@@ -202,9 +201,9 @@ def simulate(road_kind, strategy, tau_b, slew_rate, road_class, gq, speed_kmh, d
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of every random input.")
 @click.option("--spread-seeds", type=click.IntRange(0, 1000), default=10, show_default=True,
               help="Random-road seeds for the seed-to-seed spread in the report.")
-@click.option("--force-mode", type=click.Choice(["linear+u", "u"]), default="linear+u", show_default=True,
+@click.option("--force-mode", type=FORCE_MODE, default="linear+u", show_default=True,
               help="Force law of the hinf strategy (docs S3); the other one is reported too.")
-@click.option("--inverse-method", type=click.Choice(["robust", "bisection"]), default="robust", show_default=True)
+@click.option("--inverse-method", type=INVERSE_METHOD, default="robust", show_default=True)
 @click.option("--mc-realizations", type=click.IntRange(0, 100_000), default=40, show_default=True,
               help="Road realisations of the Monte Carlo ranking of all strategies (0 skips it, else >= 2).")
 @click.option("--json", "as_json", is_flag=True,
@@ -219,7 +218,8 @@ def reproduce(out_dir, gain, seed, spread_seeds, force_mode, inverse_method, mc_
     """
     import time as _time
 
-    from ..paper import reproduce as run_all, write
+    from ..paper import reproduce as run_all
+    from ..paper import write
 
     if mc_realizations == 1:
         raise click.BadParameter("1: a Monte Carlo ranking needs at least 2 realisations (or 0 to skip it)",

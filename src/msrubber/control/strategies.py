@@ -14,8 +14,9 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from ..parameter_sets.wang2021 import FIELD_RANGE_T, HINF_K, HINF_MEASURE
-from .laws import GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C, Law, LawConstants, LawNames, law, paper_law_names
+from ..schema import check
 from ..vehicle.quarter_car import MEASUREMENTS
+from .laws import GROUNDHOOK_C, HYBRID_ALPHA, SKYHOOK_C, Law, LawConstants, LawNames, law, paper_law_names
 
 __all__ = ["Strategy", "ConstantField", "SkyhookOnOff", "SemiActiveForce", "ActiveForce", "MEASUREMENT_ROWS",
            "gain_row", "PAPER_STRATEGIES", "paper_strategy", "ALL_STRATEGIES", "make_strategy"]
@@ -94,8 +95,7 @@ class SemiActiveForce(Strategy):
     name: str = "hinf"
 
     def __post_init__(self):
-        if self.force_mode not in ("linear+u", "u"):
-            raise ParameterError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+        check("force_mode", self.force_mode, error=ParameterError)
 
     def kernel_spec(self, B_lower, B_upper):
         mode = 1.0 if self.force_mode == "linear+u" else 0.0

@@ -20,13 +20,14 @@ import numpy as np
 from .._io import atomic_write_text, ensure_dir
 from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..exceptions import InputError, LimitError
-from ..limits import MAX_FIELD_T, MAX_SPEED_KMH, MAX_SWEEP_POINTS, check_job, check_quantity, check_record, check_seed
+from ..limits import MAX_SWEEP_POINTS, check_job, check_record
 from ..materials.model import MSRubber
 from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
 from ..scenario import (ControlSetup, build_simulation, check_constants, design_gain, is_paper_car, lqr_gain_for,
-                        strategy_setup)
+    strategy_setup)
+from ..schema import check, check_field_range, check_seat
 from ..simulation import METRICS
 from ..simulation.vehicle import VehicleSimulation, track_width
 from ..vehicle import MSRubberDevice
@@ -37,6 +38,11 @@ from .statistics import mean_std_ci95
 
 __all__ = ["MonteCarloConfig", "MonteCarloResult", "run_montecarlo", "summarize", "SWEEP_PARAMETERS", "parse_sweep",
            "run_sweep", "SweepResult"]
+
+
+#: the fields of :class:`MonteCarloConfig` that :data:`msrubber.schema.FIELDS` rules
+SHARED_FIELDS = ("realizations", "seed", "speed_kmh", "gq", "duration", "dt", "B_lower", "B_upper", "force_mode",
+                 "inverse_method", "tracks", "tau_B", "slew_rate", "resistance", "tesla_per_ampere")
 
 
 @dataclass(frozen=True)
@@ -91,10 +97,12 @@ class MonteCarloConfig:
     device_strategies: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations:
-            raise InputError(f"realizations = {self.realizations!r} must be an integer")
-        if int(self.realizations) < 2:
-            raise InputError(f"realizations = {self.realizations!r} must be >= 2 (for a confidence interval)")
+        # the shared values by the one schema (msrubber.schema), checked but kept as given (the job's hash
+        # is of the given values); a confidence interval needs two roads
+        for name in SHARED_FIELDS:
+            check(name, getattr(self, name), **({"low": 2} if name == "realizations" else {}))
+        object.__setattr__(self, "seed", int(self.seed))
+        check_field_range("field range [B_lower, B_upper]", (self.B_lower, self.B_upper))
         if not self.strategies:
             raise InputError(f"no strategy given; choose from {', '.join(ALL_STRATEGIES)}")
         for s in self.strategies:
@@ -103,23 +111,10 @@ class MonteCarloConfig:
         dup = sorted({s for s in self.strategies if list(self.strategies).count(s) > 1})
         if dup:
             raise InputError(f"strategy {dup[0]!r} is named twice")
-        object.__setattr__(self, "seed", check_seed(self.seed))
         model = self._vehicle_model()
         if "lqr" in self.strategies and self.lqr_K is None:
             K = lqr_gain_for("quarter" if model is None else model)
             object.__setattr__(self, "lqr_K", tuple(K) if K.ndim == 1 else tuple(map(tuple, K)))
-        if not (math.isfinite(self.tau_B) and self.tau_B >= 0):
-            raise InputError(f"tau-b = {self.tau_B!r} s must be >= 0")
-        for name in ("speed_kmh", "gq", "duration", "dt", "B_upper"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(f"{name.replace('_', '-')} = {v!r} must be > 0")
-        check_quantity("speed-kmh", self.speed_kmh, "km/h", high=MAX_SPEED_KMH)
-        check_quantity("gq", self.gq, "m^3", high=1.0)
-        check_quantity("b-upper", self.B_upper, "T", high=MAX_FIELD_T)
-        check_quantity("b-lower", self.B_lower, "T", low=0.0)
-        if not self.B_lower < self.B_upper:
-            raise InputError(f"field range [{self.B_lower!r}, {self.B_upper!r}] T: the lower bound must be below the upper")
         object.__setattr__(self, "measure", tuple(self.measure))
         FieldActuator(tau_B=self.tau_B, slew_rate=self.slew_rate, resistance=self.resistance,
                       tesla_per_ampere=self.tesla_per_ampere)  # validates
@@ -131,7 +126,6 @@ class MonteCarloConfig:
 
         object.__setattr__(self, "constants", check_constants(self.constants, self.strategies,
                                                               (self.B_lower, self.B_upper)))
-        check_quantity("slew-rate", self.slew_rate, "T/s", low=0.0)
         steps = check_record(self.duration, self.dt)
         check_job(int(self.realizations) * len(self.strategies), steps, realizations=int(self.realizations))
         MSRubberDevice(layers=int(self.layers), parallel_stiffness=self.parallel_stiffness)  # validates
@@ -154,15 +148,7 @@ class MonteCarloConfig:
 
     def _vehicle_model(self):
         """Validate the vehicle fields; the lowered vehicle, or None for the paper's quarter car."""
-        if self.tracks not in ("identical", "independent", "correlated"):
-            raise InputError(f"tracks = {self.tracks!r}; choose identical, independent or correlated")
-        try:
-            seat = tuple(float(v) for v in self.seat)
-        except (TypeError, ValueError):
-            raise InputError(f"seat = {self.seat!r} must be two numbers (x, y) [m]") from None
-        if len(seat) != 2 or not all(math.isfinite(v) and abs(v) <= 10 for v in seat):
-            raise InputError(f"seat = {self.seat!r} must be two finite numbers (x, y) within 10 m [m]")
-        object.__setattr__(self, "seat", seat)
+        object.__setattr__(self, "seat", check_seat("seat", self.seat))
         if is_paper_car(self.vehicle):
             return None
         if isinstance(self.vehicle, VehicleModel):

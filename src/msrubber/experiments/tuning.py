@@ -33,11 +33,12 @@ from .._io import atomic_write_text, ensure_dir
 from ..control.laws import Tunable, uses_hinf_gain
 from ..control.strategies import ALL_STRATEGIES
 from ..exceptions import InputError
-from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record, check_seed
+from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, check_job, check_record
 from ..materials import MSRubber, MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
 from ..scenario import ControlSetup, build_simulation, check_constants, is_paper_car, strategy_setup, tunables
+from ..schema import check, check_field_range, check_seat
 from ..simulation.vehicle import track_width
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
@@ -111,18 +112,22 @@ class EvaluationSetup:
     gain: object = None
 
     def __post_init__(self):
-        if isinstance(self.realizations, bool) or int(self.realizations) != self.realizations or \
-                not 1 <= int(self.realizations) <= MAX_REALIZATIONS:
-            raise InputError(f"realizations = {self.realizations!r} must be an integer in [1, {MAX_REALIZATIONS}]")
-        object.__setattr__(self, "seed", check_seed(self.seed))
-        for name in ("speed_kmh", "gq", "duration", "dt"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(f"{name.replace('_', '-')} = {v!r} must be > 0")
+        # the shared values by the one schema (msrubber.schema), checked but kept as given (the job's hash)
+        for name in ("realizations", "seed", "design_seed", "speed_kmh", "gq", "duration", "dt", "tracks",
+                     "force_mode", "inverse_method"):
+            check("seed" if name == "design_seed" else name, getattr(self, name), key=name)
+        object.__setattr__(self, "seed", int(self.seed))
         check_record(self.duration, self.dt)
-        lo, hi = self.field_range_T
-        if not (0 <= lo < hi <= MAX_FIELD_T):
-            raise InputError(f"field range [{lo!r}, {hi!r}] T must satisfy 0 <= lower < upper <= {MAX_FIELD_T:g}")
+        check_field_range("field_range_T", self.field_range_T)
+        check_seat("seat", self.seat)
+        if not isinstance(self.actuator, dict):
+            raise InputError(f"actuator = {self.actuator!r} must map tau_B, slew_rate, resistance, tesla_per_ampere "
+                             "to numbers")
+        for name, v in self.actuator.items():
+            if name not in ("tau_B", "slew_rate", "resistance", "tesla_per_ampere"):
+                raise InputError(f"actuator: unknown key {name!r}; expected tau_B, slew_rate, resistance, "
+                                 "tesla_per_ampere")
+            check(name, v, key=f"actuator.{name}")
         if self.params is None:
             object.__setattr__(self, "params", {k: v for k, v in get_parameter_set(DEFAULT_MAXWELL).to_dict().items()
                                                 if k not in ("source", "calibration")})

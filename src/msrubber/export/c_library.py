@@ -41,6 +41,7 @@ from ..inverse import kernels as ik
 from ..inverse.solver import InverseOptions
 from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import wang2021
+from ..schema import check
 from ..simulation.mount import PREDICTORS
 from ..vehicle.device import EQ30_MODULUS, WANG2021_DEVICE, MSRubberDevice
 
@@ -133,8 +134,7 @@ class MountLaw:
         if c.gain is None:
             c = LawConstants(c.B_lower, c.B_upper, wang2021.HINF_K, c.c_sky, c.c_ground, c.hybrid_alpha,
                              c.passive_field, c.skyhook_field, c.lqr_gain)
-        if self.force_mode not in ("linear+u", "u"):
-            raise InputError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+        check("force_mode", self.force_mode)
         if self.predictor not in PREDICTORS:
             raise InputError(f"predictor = {self.predictor!r}; choose {' or '.join(PREDICTORS)}")
         try:
@@ -336,8 +336,7 @@ def write_c_library(params: MSRubberParameters, folder, *, origin: str = "", dt:
         raise InputError(f"params must be MSRubberParameters, got {type(params).__name__}")
     if not params.G:
         raise InputError("the C library needs a Maxwell parameter set (G1.., eta1..); a fractional set has no C code")
-    if method not in ("robust", "bisection"):
-        raise InputError(f"method = {method!r}; choose 'robust' or 'bisection'")
+    check("inverse_method", method, key="method")
     for name, v, low in (("dt", dt, 0.0), ("tau_b", tau_b, None), ("slew", slew, None)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 if low is not None else v >= 0)):
             raise InputError(f"{name} = {v!r} must be a finite number {'> 0' if low is not None else '>= 0'}")

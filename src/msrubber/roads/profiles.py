@@ -17,6 +17,7 @@ from scipy.special import k1
 from .._io import atomic_write_text, read_csv_columns, read_csv_header
 from ..exceptions import DataError, InputError
 from ..limits import MAX_SPEED_KMH, check_quantity, check_record, check_seed
+from ..schema import check
 
 __all__ = ["RoadProfile", "bump_road", "random_road", "random_road_pair", "track_coherence", "road_from_csv",
            "read_profile_csv", "detrend_grade", "ISO8608_CLASSES", "ISO8608_N0", "iso8608_gq", "iso8608_class",
@@ -194,8 +195,7 @@ def random_road_pair(gq_n0: float = 64e-6, speed: float = 60 / 3.6, duration: fl
     and independent phases ``R``, with the isotropic coherence :func:`track_coherence` for the track
     width [m]. Each track keeps the PSD of Eq. (49); the left track is ``random_road(..., seed)``.
     """
-    if tracks not in ("identical", "independent", "correlated"):
-        raise InputError(f"tracks = {tracks!r}; choose identical, independent or correlated")
+    check("tracks", tracks)
     check_quantity("track width", track_width, "m", low=0.0, low_open=True, high=10.0)
     left = random_road(gq_n0, speed, duration, dt, seed, n0, n_min, n_max)
     if tracks == "identical":

@@ -25,6 +25,7 @@ from ..inverse.solver import InverseOptions, _method_code
 from ..materials.model import MSRubber
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import RoadProfile
+from ..schema import check
 from ..vehicle.actuator import IDEAL_ACTUATOR, FieldActuator
 from ..vehicle.comfort import _wk_design
 from ..vehicle.device import EQ30_MODULUS, DeviceKind
@@ -269,8 +270,7 @@ class VehicleSimulation:
                                  f"{self.model.type} car has {self.model.n_devices} devices: name the strategy")
         elif not isinstance(self.strategy, str) or self.strategy not in LAWS:
             raise InputError(f"unknown strategy {self.strategy!r}; choose from {', '.join(LAWS)}")
-        if self.force_mode not in ("linear+u", "u"):
-            raise InputError(f"force_mode = {self.force_mode!r}; choose 'linear+u' or 'u'")
+        check("force_mode", self.force_mode)
         _method_code(self.inverse_method)
         try:
             self.seat = tuple(float(v) for v in self.seat)

@@ -13,7 +13,6 @@ The keys, their defaults and units are those of the template (``msrubber study i
 from __future__ import annotations
 
 import difflib
-import json
 import math
 import re
 import tomllib
@@ -24,14 +23,15 @@ from pathlib import Path
 from .._io import read_text
 from ..control.laws import uses_hinf_gain
 from ..control.strategies import ALL_STRATEGIES, MEASUREMENT_ROWS, PAPER_STRATEGIES
-from ..exceptions import InputError, MSRubberError
+from ..exceptions import ConfigError, InputError, MSRubberError
 from ..identification import read_modulus_csv
 from ..identification.records import read_record_csv
-from ..limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, check_record
+from ..limits import check_record
 from ..materials import load_parameters
 from ..parameter_sets import DEFAULT_MAXWELL, available_parameter_sets, wang2021
 from ..roads import iso8608_gq, road_from_csv
 from ..scenario import check_constants
+from ..schema import check, check_choice, check_field_range, check_number, check_seat, located
 from ..vehicle.device import MR_DAMPER_PARALLEL_STIFFNESS
 from ..vehicle.model import BUILTIN_VEHICLES, load_vehicle
 
@@ -44,13 +44,8 @@ GAINS = ("design", "decentralised", "lmi", "paper")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
-class StudyError(InputError):
+class StudyError(ConfigError):
     """A study file's key has a wrong value; ``key`` and ``line`` (1-based, or None) locate it."""
-
-    def __init__(self, message: str, key: str | None = None, line: int | None = None):
-        super().__init__(message)
-        self.key = key
-        self.line = line
 
 
 # ------------------------------------------------------------------------------------- line numbers
@@ -111,20 +106,6 @@ def _key_lines(text: str) -> dict[str, int]:
 
 
 # ------------------------------------------------------------------------------------- reading
-def _show(value) -> str:
-    """A value as the file would spell it."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return f"{value:g}" if math.isfinite(value) else str(value)
-    if isinstance(value, (str, list, dict)):
-        try:
-            return json.dumps(value)
-        except (TypeError, ValueError):
-            return repr(value)
-    return repr(value)
-
-
 class _Section:
     """A table of the study file at ``path``; takes its keys one by one and refuses the rest."""
 
@@ -149,9 +130,11 @@ class _Section:
 
     def fail(self, name: str | None, value, why: str):
         key = self.key(name)
-        line = self.line_of(key)
-        where = "" if line is None else f" (line {line})"
-        raise StudyError(f"{self.origin}: {key} = {_show(value)}{where}: {why}", key=key, line=line)
+        raise located(key, value, why, origin=self.origin, line=self.line_of(key), error=StudyError)
+
+    def _where(self, name: str) -> dict:
+        key = self.key(name)
+        return {"origin": self.origin, "line": self.line_of(key), "error": StudyError}
 
     def has(self, name: str) -> bool:
         return name in self.data
@@ -164,31 +147,26 @@ class _Section:
         if name not in self.data:
             self.taken.add(name)
             return default
-        v = self.raw(name)
-        kind = "an integer" if integer else "a number"
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
-            self.fail(name, v, f"must be {kind}" + (f" [{unit}]" if unit else ""))
-        if not math.isfinite(v):
-            self.fail(name, v, "must be finite")
-        u = f" {unit}" if unit else ""
-        if low is not None and (v <= low if low_open else v < low):
-            self.fail(name, v, f"must be {'>' if low_open else '>='} {low:g}{u}")
-        if high is not None and v > high:
-            self.fail(name, v, f"must be <= {high:g}{u}")
-        return int(v) if integer else float(v)
+        return check_number(self.key(name), self.raw(name), unit=unit, low=low, high=high, low_open=low_open,
+                            integer=integer, **self._where(name))
+
+    def field(self, name, default, schema_name: str | None = None, **narrow):
+        """The value of key ``name`` by the rule of :data:`msrubber.schema.FIELDS` ``[schema_name or name]``."""
+        if name not in self.data:
+            self.taken.add(name)
+            return default
+        return check(schema_name or name, self.raw(name), key=self.key(name), **self._where(name), **narrow)
 
     def text(self, name, default, choices=None):
         if name not in self.data:
             self.taken.add(name)
             return default
         v = self.raw(name)
-        if not isinstance(v, str):
-            self.fail(name, v, "must be a string" + (f": one of {', '.join(choices)}" if choices else ""))
-        if choices is not None and v not in choices:
-            close = difflib.get_close_matches(v, choices, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            self.fail(name, v, f"choose one of {', '.join(choices)}{hint}")
-        return v
+        if choices is None:
+            if not isinstance(v, str):
+                self.fail(name, v, "must be a string")
+            return v
+        return check_choice(self.key(name), v, choices, **self._where(name))
 
     def flag(self, name, default):
         if name not in self.data:
@@ -398,14 +376,14 @@ def _material(sec: _Section, base: Path, seed: int):
         if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 6:
             fit.fail("n_maxwell", n, "must be an integer in [0, 6] for material.records")
         opts = {"n_maxwell": n, "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
-                "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True)}
+                "seed": fit.field("seed", seed)}
     else:
         n = fit.raw("n_maxwell", 3)
         if n != "auto" and (isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 5):
             fit.fail("n_maxwell", n, "must be an integer in [1, 5] or \"auto\"")
         opts = {"n_maxwell": n,
                 "starts": fit.number("starts", 8, low=1, high=1000, integer=True),
-                "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True),
+                "seed": fit.field("seed", seed),
                 "weighting": fit.text("weighting", "absolute", ("absolute", "relative")),
                 "joint": fit.flag("joint", True),
                 "staging": fit.text("staging", "refit", ("refit", "paper"))}
@@ -439,26 +417,18 @@ def _device_section(sec: _Section, base: Path, seed: int, material_records: tupl
            "coil_resistance": sec.number("coil_resistance", 4.0, low=0.0, low_open=True, high=1e6, unit="ohm")}
     fit = sec.sub("fit")
     out["fit"] = {"starts": fit.number("starts", 8, low=1, high=1000, integer=True),
-                  "seed": fit.number("seed", seed, low=0, high=MAX_SEED, integer=True)}
+                  "seed": fit.field("seed", seed)}
     fit.done()
     sec.done()
     return out
 
 
-def _pair(sec: _Section, name: str, default, unit: str, low=None, high=None):
+def _pair(sec: _Section, name: str, default, check_pair):
+    """The two-number value of key ``name`` checked by ``check_pair`` (:mod:`msrubber.schema`)."""
     if name not in sec.data:
         sec.taken.add(name)
         return tuple(default)
-    v = sec.raw(name)
-    if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                          and math.isfinite(x) for x in v)):
-        sec.fail(name, v, f"must be two numbers [{unit}]")
-    lo, hi = float(v[0]), float(v[1])
-    if low is not None and lo < low:
-        sec.fail(name, v, f"the first value must be >= {low:g} {unit}")
-    if high is not None and hi > high:
-        sec.fail(name, v, f"the second value must be <= {high:g} {unit} (the physical limit)")
-    return lo, hi
+    return check_pair(sec.key(name), sec.raw(name), **sec._where(name))
 
 
 def _control(sec: _Section, builtin_quarter: bool, seed: int):
@@ -485,8 +455,8 @@ def _control(sec: _Section, builtin_quarter: bool, seed: int):
         sec.fail("gain", gain, f"choose one of {', '.join(GAINS)}, or give finite numbers (K1, K2) [N/m, N s/m] "
                                "or a full gain (a list of rows)")
     hinf = sec.sub("hinf")
-    alpha = hinf.number("alpha", wang2021.HINF_ALPHA, low=0.0, high=1e6)
-    beta = hinf.number("beta", wang2021.HINF_BETA, low=0.0, high=1e6)
+    alpha = hinf.field("alpha", wang2021.HINF_ALPHA)
+    beta = hinf.field("beta", wang2021.HINF_BETA)
     measure = hinf.raw("measure", list(wang2021.HINF_MEASURE))
     if not (isinstance(measure, list) and measure and all(isinstance(m, str) and m in MEASUREMENT_ROWS for m in measure)
             and len(set(measure)) == len(measure)):
@@ -494,7 +464,7 @@ def _control(sec: _Section, builtin_quarter: bool, seed: int):
     if tuple(measure) != wang2021.HINF_MEASURE and not builtin_quarter:
         hinf.fail("measure", measure, "a vehicle's plant measures (tire deflection, body velocity) at every corner; "
                                       "other measurements need the built-in quarter car")
-    hinf_seed = hinf.number("seed", seed, low=0, high=MAX_SEED, integer=True)
+    hinf_seed = hinf.field("seed", seed)
     hinf.done()
     if isinstance(gain, list):
         flat = sum(gain, []) if isinstance(gain[0], list) else gain
@@ -502,11 +472,9 @@ def _control(sec: _Section, builtin_quarter: bool, seed: int):
             sec.fail("gain", gain, f"the quarter car's gain has one entry per measured output ({len(measure)})")
     if gain == "paper" and tuple(measure) != wang2021.HINF_MEASURE:
         sec.fail("gain", gain, "the published gain belongs to the measurements (tire-deflection, body-velocity)")
-    field_range = _pair(sec, "field_range_T", wang2021.FIELD_RANGE_T, "T", low=0.0, high=MAX_FIELD_T)
-    if not field_range[1] > field_range[0]:
-        sec.fail("field_range_T", list(field_range), "must be [lower, upper] with upper > lower [T]")
-    force_mode = sec.text("force_mode", "linear+u", ("linear+u", "u"))
-    inverse = sec.text("inverse_method", "robust", ("robust", "bisection"))
+    field_range = _pair(sec, "field_range_T", wang2021.FIELD_RANGE_T, check_field_range)
+    force_mode = sec.field("force_mode", "linear+u")
+    inverse = sec.field("inverse_method", "robust")
     consts = sec.sub("constants")
     constants = {}
     for s in list(consts.data):
@@ -531,9 +499,9 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         sec.fail(None, sec.data, f"a road needs a kind: {', '.join(ROAD_KINDS)}")
     kind = sec.text("kind", None, ROAD_KINDS)
     default = wang2021.BUMP if kind == "bump" else wang2021.RANDOM_ROAD if kind == "random" else {}
-    speed = sec.number("speed_kmh", default.get("speed_kmh"), low=0.0, low_open=True, high=MAX_SPEED_KMH, unit="km/h")
-    duration = sec.number("duration", default.get("duration"), low=0.0, low_open=True, unit="s")
-    step = sec.number("dt", dt, low=0.0, low_open=True, high=1.0, unit="s")
+    speed = sec.field("speed_kmh", default.get("speed_kmh"))
+    duration = sec.field("duration", default.get("duration"))
+    step = sec.field("dt", dt)
     kw = {}
     if kind == "bump":
         kw["height"] = sec.number("height", wang2021.BUMP["height"], low=0.0, low_open=True, high=1.0, unit="m")
@@ -545,10 +513,10 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
             c = sec.text("class", None, tuple("ABCDEFGH"))
             kw["road_class"], kw["gq"] = c, iso8608_gq(c)
         else:
-            kw["gq"] = sec.number("gq", wang2021.RANDOM_ROAD["gq"], low=0.0, low_open=True, high=1.0, unit="m^3")
-        kw["realizations"] = sec.number("realizations", 1, low=1, high=MAX_REALIZATIONS, integer=True)
-        kw["seed"] = sec.number("seed", seed, low=0, high=MAX_SEED, integer=True)
-        kw["tracks"] = sec.text("tracks", tracks, ("identical", "independent", "correlated"))
+            kw["gq"] = sec.field("gq", wang2021.RANDOM_ROAD["gq"])
+        kw["realizations"] = sec.field("realizations", 1)
+        kw["seed"] = sec.field("seed", seed)
+        kw["tracks"] = sec.field("tracks", tracks)
     else:
         if "file" not in sec.data:
             sec.fail(None, sec.data, "a road of kind \"file\" needs file = \"profile.csv\" (docs/data-format.md)")
@@ -568,8 +536,7 @@ def _road(sec: _Section, base: Path, seed: int, dt: float, vehicle_type: str, tr
         try:
             check_record(duration, step)
         except InputError as exc:
-            raise StudyError(f"{sec.origin}: {where} = {_show(duration)} (line {sec.line_of(where)}): {exc}",
-                             key=where, line=sec.line_of(where)) from None
+            raise located(where, duration, str(exc), **sec._where("duration")) from None
     sec.done()
     return RoadSpec(name=name, kind=kind, speed_kmh=speed, duration=duration, dt=step, **kw)
 
@@ -624,7 +591,7 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     name = st.text("name", Path(origin).stem if origin != "<string>" else "study")
     if not _NAME.match(name):
         st.fail("name", name, "must be a name of letters, digits, '_', '.' or '-' (it names the output folder)")
-    seed = st.number("seed", 0, low=0, high=MAX_SEED, integer=True)
+    seed = st.field("seed", 0)
     description = st.text("description", "")
     st.done()
 
@@ -638,27 +605,22 @@ def parse_study(text: str, origin: str = "<string>", base: str | Path = ".") -> 
     holder = []
     _deep(veh, "file" if vfile is not None else "type", vehicle, lambda v: holder.append(_vehicle_type(v)))
     vtype = holder[0]
-    seat = _pair(veh, "seat", (0.0, 0.0), "m")
-    if any(abs(v) > 10 for v in seat):
-        veh.fail("seat", list(seat), "must lie within 10 m of the centre of mass [m]")
+    seat = _pair(veh, "seat", (0.0, 0.0), check_seat)
     if seat != (0.0, 0.0) and vtype == "quarter":
         veh.fail("seat", list(seat), "a seat point needs a half or full car")
-    tracks = veh.text("tracks", "correlated", ("identical", "independent", "correlated"))
+    tracks = veh.field("tracks", "correlated")
     veh.done()
 
     device = _device_section(top.sub("device"), base, seed, records)
     control = _control(top.sub("control"), vehicle == "quarter" and device is None, seed)
 
     act = top.sub("actuator")
-    actuator = {"tau_B": act.number("tau_b", 0.0, low=0.0, high=1e3, unit="s"),
-                "slew_rate": act.number("slew_rate", 0.0, low=0.0, high=1e9, unit="T/s"),
-                "resistance": act.number("resistance", 4.0, low=0.0, low_open=True, high=1e6, unit="ohm"),
-                "tesla_per_ampere": act.number("tesla_per_ampere", 0.25, low=0.0, low_open=True, high=1e3,
-                                               unit="T/A")}
+    actuator = {"tau_B": act.field("tau_b", 0.0, "tau_B"), "slew_rate": act.field("slew_rate", 0.0),
+                "resistance": act.field("resistance", 4.0), "tesla_per_ampere": act.field("tesla_per_ampere", 0.25)}
     act.done()
 
     sim = top.sub("simulation")
-    dt = sim.number("dt", wang2021.TIME_STEP, low=0.0, low_open=True, high=1.0, unit="s")
+    dt = sim.field("dt", wang2021.TIME_STEP)
     sim.done()
 
     raw_roads = top.raw("roads", None)

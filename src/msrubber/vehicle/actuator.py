@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..schema import check
 
 __all__ = ["FieldActuator", "IDEAL_ACTUATOR"]
 
@@ -38,15 +39,8 @@ class FieldActuator:
     tesla_per_ampere: float = 0.25
 
     def __post_init__(self):
-        for key in ("tau_B", "slew_rate", "resistance"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v < 0:
-                raise ParameterError(f"actuator {key} = {v!r} must be >= 0")
-        for key in ("tau_B", "resistance"):  # (an infinite slew rate means no limit)
-            if not math.isfinite(getattr(self, key)):
-                raise ParameterError(f"actuator {key} = {getattr(self, key)!r} must be finite")
-        if not (self.tesla_per_ampere > 0 and math.isfinite(self.tesla_per_ampere)):
-            raise ParameterError(f"actuator tesla_per_ampere = {self.tesla_per_ampere!r} must be > 0")
+        for key in ("tau_B", "slew_rate", "resistance", "tesla_per_ampere"):  # msrubber.schema.FIELDS
+            check(key, getattr(self, key), key=f"actuator {key}", error=ParameterError)
 
     @property
     def kernel_slew(self) -> float:

@@ -36,6 +36,7 @@ from ..exceptions import ParameterError
 from ..limits import check_vehicle_value
 from ..mrdamper.parameters import BoucWenParameters, load_bouc_wen
 from ..parameter_sets import available_damper_parameter_sets, get_damper_parameter_set
+from ..schema import json_key_lines, line_of
 from .device import DEVICE_TYPES, EQ30_MODULUS, WANG2021_DEVICE, MRDamperDevice, MSRubberDevice
 from .quarter_car import WANG2021_QUARTER_CAR
 
@@ -116,45 +117,75 @@ _KIND = {"body_mass": "mass", "wheel_mass": "mass", "pitch_inertia": "inertia", 
          "layer_area": "area", "parallel_stiffness": "stiffness", "damping": "damping"}
 
 
-def _positive(name, v, allow_zero=False):
+def _positive(name, v, allow_zero=False, key=None):
     """A vehicle value within its physical limits (the kind from the last part of its name)."""
-    return check_vehicle_value(name if "." in name else f"vehicle parameter {name}", v, _KIND[name.rsplit(".", 1)[-1]], allow_zero=allow_zero,
-                               error=ParameterError)
+    return check_vehicle_value(name if "." in name else f"vehicle parameter {name}", v, _KIND[name.rsplit(".", 1)[-1]],
+                               allow_zero=allow_zero, error=ParameterError, key=name if key is None else key)
 
 
-def _device(spec, where: str):
+def _join(key: str, name: str) -> str:
+    return f"{key}.{name}" if key else name
+
+
+def _keyed(message: str, key: str | None) -> ParameterError:
+    """A vehicle file's error on the value at key path ``key`` (its reader adds the line)."""
+    exc = ParameterError(message)
+    exc.key = key
+    return exc
+
+
+def _rekeyed(exc: ParameterError, message: str, key: str | None) -> ParameterError:
+    """``exc`` re-worded as ``message``; its key, else ``key``."""
+    return _keyed(message, getattr(exc, "key", None) or key)
+
+
+def _with_line(exc: ParameterError, origin: str, text: str) -> ParameterError:
+    """``exc`` of the JSON file ``origin`` (its ``text``) with the line of its key (or of the key's nearest
+    parent) appended, and ``key``, ``line`` and ``origin`` set; unchanged if it names no key of the file."""
+    key = getattr(exc, "key", None)
+    line = line_of(key, json_key_lines(text))
+    if line is None:
+        return exc
+    out = _keyed(f"{exc} (line {line})", key)
+    out.line, out.origin = line, origin
+    return out
+
+
+def _device(spec, where: str, key: str):
     """A device from a vehicle file's ``device`` object: ``type`` ``ms-rubber`` (the default; the keys of
-    :data:`_DEVICE_KEYS`) or ``mr-damper`` (:data:`_MR_DAMPER_KEYS`)."""
+    :data:`_DEVICE_KEYS`) or ``mr-damper`` (:data:`_MR_DAMPER_KEYS`). ``where`` names it in messages,
+    ``key`` is its key path in the file (``front.device``; ``""`` for a device file's top level)."""
     if spec is None:
         return WANG2021_DEVICE
     if isinstance(spec, (MSRubberDevice, MRDamperDevice)):
         return spec
     if not isinstance(spec, Mapping):
-        raise ParameterError(f"{where}.device must be an object with the keys {', '.join(_DEVICE_KEYS)} (or type "
-                             "'mr-damper' and its keys)")
+        raise _keyed(f"{where}.device must be an object with the keys {', '.join(_DEVICE_KEYS)} (or type "
+                             "'mr-damper' and its keys)", key or None)
     kind = spec.get("type", "ms-rubber")
     if kind not in DEVICE_TYPES:
-        raise ParameterError(f"{where}.device.type = {kind!r}; choose {' or '.join(DEVICE_TYPES)}")
+        raise _keyed(f"{where}.device.type = {kind!r}; choose {' or '.join(DEVICE_TYPES)}", _join(key, "type"))
     if kind == "mr-damper":
-        return _mr_damper(spec, where)
+        return _mr_damper(spec, where, key)
     spec = {k: v for k, v in spec.items() if k != "type"}
     unknown = [k for k in spec if k not in _DEVICE_KEYS]
     if unknown:
-        raise ParameterError(f"{where}.device: unknown key {unknown[0]!r}; expected {', '.join(_DEVICE_KEYS)}")
-    kw = {k: _positive(f"{where}.device.{k}", v, allow_zero=k in ("parallel_stiffness", "damping"))
+        raise _keyed(f"{where}.device: unknown key {unknown[0]!r}; expected {', '.join(_DEVICE_KEYS)}",
+                     _join(key, unknown[0]))
+    kw = {k: _positive(f"{where}.device.{k}", v, allow_zero=k in ("parallel_stiffness", "damping"), key=_join(key, k))
           for k, v in spec.items()}
     try:
         return MSRubberDevice(**kw)
     except ParameterError as exc:
-        raise ParameterError(f"{where}.device: {exc}") from None
+        raise _rekeyed(exc, f"{where}.device: {exc}", key or None) from None
 
 
-def _mr_damper(spec: Mapping, where: str) -> MRDamperDevice:
+def _mr_damper(spec: Mapping, where: str, key: str) -> MRDamperDevice:
     """An MR damper from its ``device`` object (see :data:`_MR_DAMPER_KEYS`)."""
     unknown = [k for k in spec if k not in _MR_DAMPER_KEYS]
     if unknown:
-        raise ParameterError(f"{where}.device: unknown key {unknown[0]!r} for an mr-damper; expected "
-                             f"{', '.join(_MR_DAMPER_KEYS[1:])}")
+        raise _keyed(f"{where}.device: unknown key {unknown[0]!r} for an mr-damper; expected "
+                     f"{', '.join(_MR_DAMPER_KEYS[1:])}", _join(key, unknown[0]))
     if "parameters" not in spec:
         raise ParameterError(f"{where}.device: an mr-damper needs 'parameters' (a built-in set: "
                              f"{', '.join(available_damper_parameter_sets())}; a parameter file; or an object)")
@@ -176,11 +207,11 @@ def _mr_damper(spec: Mapping, where: str) -> MRDamperDevice:
         kw = {k: spec[k] for k in ("parallel_stiffness", "damping", "max_substep", "coil_resistance") if k in spec}
         for k in ("parallel_stiffness", "damping"):
             if k in kw:
-                kw[k] = _positive(f"{where}.device.{k}", kw[k], allow_zero=True)
+                kw[k] = _positive(f"{where}.device.{k}", kw[k], allow_zero=True, key=_join(key, k))
         return MRDamperDevice(params, command_max, **kw)
     except ParameterError as exc:
         msg = str(exc)
-        raise ParameterError(msg if msg.startswith(where) else f"{where}.device: {msg}") from None
+        raise _rekeyed(exc, msg if msg.startswith(where) else f"{where}.device: {msg}", key or None) from None
 
 
 def load_device(spec):
@@ -188,11 +219,15 @@ def load_device(spec):
     or from a JSON file that holds such an object (or a quarter-car vehicle file, whose ``device`` it
     takes; an MR damper's parameter file is found relative to the file)."""
     if isinstance(spec, (MSRubberDevice, MRDamperDevice, Mapping)) or spec is None:
-        return _device(spec, "device")
-    data = read_json(spec, "device file", ParameterError)
+        return _device(spec, "device", "")
+    data, text = read_json(spec, "device file", ParameterError, with_text=True)
+    key = ""
     if isinstance(data, Mapping) and "device" in data:
-        data = data["device"]
-    return _device(inline_device_files({"device": data}, Path(spec).parent, str(spec))["device"], str(spec))
+        data, key = data["device"], "device"
+    try:
+        return _device(inline_device_files({"device": data}, Path(spec).parent, str(spec))["device"], str(spec), key)
+    except ParameterError as exc:
+        raise _with_line(exc, str(spec), text) from None
 
 
 def _assemble(type_, dof_names, masses, body_dofs, corners, source):
@@ -230,7 +265,7 @@ def quarter_vehicle(body_mass=WANG2021_QUARTER_CAR.m_s, wheel_mass=WANG2021_QUAR
     """The quarter car of Sec. 3.2 in the general form: q = [z_s, z_t] [m]."""
     ms, mt, kt = (_positive(k, v) for k, v in (("body_mass", body_mass), ("wheel_mass", wheel_mass),
                                                ("tire_stiffness", tire_stiffness)))
-    dev = _device(device, "vehicle")
+    dev = _device(device, "vehicle", "device")
     return _assemble("quarter", ("z_s", "z_t"), [ms, mt], {"heave": 0},
                      [("corner", [1.0, 0.0], 1, mt, kt, dev, 0.0, 0, (ms + mt) * GRAVITY)],
                      source or WANG2021_QUARTER_CAR.source)
@@ -238,13 +273,14 @@ def quarter_vehicle(body_mass=WANG2021_QUARTER_CAR.m_s, wheel_mass=WANG2021_QUAR
 
 def _axle(spec, where):
     if not isinstance(spec, Mapping):
-        raise ParameterError(f"{where} must be an object with wheel_mass, tire_stiffness and device")
+        raise _keyed(f"{where} must be an object with wheel_mass, tire_stiffness and device", where)
     unknown = [k for k in spec if k not in ("wheel_mass", "tire_stiffness", "device")]
     if unknown:
-        raise ParameterError(f"{where}: unknown key {unknown[0]!r}; expected wheel_mass, tire_stiffness, device")
+        raise _keyed(f"{where}: unknown key {unknown[0]!r}; expected wheel_mass, tire_stiffness, device",
+                     f"{where}.{unknown[0]}")
     return (_positive(f"{where}.wheel_mass", spec.get("wheel_mass", WANG2021_QUARTER_CAR.m_t)),
             _positive(f"{where}.tire_stiffness", spec.get("tire_stiffness", WANG2021_QUARTER_CAR.k_t)),
-            _device(spec.get("device"), where))
+            _device(spec.get("device"), where, f"{where}.device"))
 
 
 def half_vehicle(body_mass, pitch_inertia, front_distance, rear_distance, front=None, rear=None,
@@ -361,13 +397,14 @@ def vehicle_from_dict(data: Mapping, origin: str = "vehicle") -> VehicleModel:
         raise ParameterError(f"{origin}: expected a JSON object with a 'type'")
     t = data.get("type")
     if not isinstance(t, str) or t not in _KEYS:
-        raise ParameterError(f"{origin}: type = {t!r}; choose quarter, half or full")
+        raise _keyed(f"{origin}: type = {t!r}; choose quarter, half or full", "type")
     unknown = [k for k in data if k not in _KEYS[t]]
     if unknown:
-        raise ParameterError(f"{origin}: unknown key {unknown[0]!r} for a {t} car; expected {', '.join(_KEYS[t][1:-2])}")
+        raise _keyed(f"{origin}: unknown key {unknown[0]!r} for a {t} car; expected {', '.join(_KEYS[t][1:-2])}",
+                     unknown[0])
     for k in ("name", "source"):
         if k in data and not isinstance(data[k], str):
-            raise ParameterError(f"{origin}: {k} = {data[k]!r} must be a string")
+            raise _keyed(f"{origin}: {k} = {data[k]!r} must be a string", k)
     kw = {k: v for k, v in data.items() if k not in ("type", "name")}
     required = {"quarter": (), "half": ("body_mass", "pitch_inertia", "front_distance", "rear_distance"),
                 "full": ("body_mass", "pitch_inertia", "roll_inertia", "front_distance", "rear_distance",
@@ -380,7 +417,7 @@ def vehicle_from_dict(data: Mapping, origin: str = "vehicle") -> VehicleModel:
         kw.setdefault("source", str(origin))
         return builder(**kw)
     except ParameterError as exc:
-        raise ParameterError(f"{origin}: {exc}") from None
+        raise _rekeyed(exc, f"{origin}: {exc}", None) from None
 
 
 def load_vehicle(spec) -> VehicleModel:
@@ -391,16 +428,21 @@ def load_vehicle(spec) -> VehicleModel:
         return vehicle_from_dict(spec, origin=str(spec.get("name") or "vehicle"))
     if spec in BUILTIN_VEHICLES:
         return builtin_vehicle(spec)
-    data = read_json(spec, "vehicle file", ParameterError)
-    return vehicle_from_dict(inline_device_files(data, Path(spec).parent, str(spec)), origin=str(spec))
+    data, text = read_json(spec, "vehicle file", ParameterError, with_text=True)
+    try:
+        return vehicle_from_dict(inline_device_files(data, Path(spec).parent, str(spec)), origin=str(spec))
+    except ParameterError as exc:
+        raise _with_line(exc, str(spec), text) from None
 
 
 def vehicle_job_value(spec):
     """A vehicle as a job's value (JSON, hashed by content): a built-in name stays a name; a vehicle file
-    becomes its mapping with its MR dampers' parameter files inline; a mapping is returned as it is."""
+    becomes its mapping with its MR dampers' parameter files inline (after a check of the file, whose
+    errors name their line); a mapping is returned as it is."""
     if isinstance(spec, str) and spec in BUILTIN_VEHICLES:
         return spec
     if isinstance(spec, (str, Path)):
+        load_vehicle(spec)  # checked as a file, so that an error names the key's line
         return inline_device_files(read_json(spec, "vehicle file", ParameterError), Path(spec).parent, str(spec))
     return spec
 
@@ -422,7 +464,7 @@ def inline_device_files(data, base, origin: str = "vehicle", _where: str = "") -
                 try:
                     out[key] = {**value, "parameters": load_bouc_wen(path).to_dict()}
                 except ParameterError as exc:
-                    raise ParameterError(f"{origin}: {where}.parameters: {exc}") from None
+                    raise _keyed(f"{origin}: {where}.parameters: {exc}", f"{where}.parameters") from None
         elif isinstance(value, Mapping):
             out[key] = inline_device_files(value, base, origin, f"{where}.")
     return out
