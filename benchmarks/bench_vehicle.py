@@ -78,9 +78,13 @@ def against(rev: str, strategies=STRATEGIES, duration: float = 60.0, pairs: int 
             for strategy in strategies:
                 n = int(round(duration / 1e-3))
                 rows = []
-                for _ in range(pairs):
-                    b = _quarter_of(str(wt / "src"), strategy, duration, 3)
-                    a = _quarter_of(str(root / "src"), strategy, duration, 3)
+                for j in range(pairs):  # the order alternates too (ABBA), so that a drift within a pair cancels
+                    if j % 2:
+                        a = _quarter_of(str(root / "src"), strategy, duration, 3)
+                        b = _quarter_of(str(wt / "src"), strategy, duration, 3)
+                    else:
+                        b = _quarter_of(str(wt / "src"), strategy, duration, 3)
+                        a = _quarter_of(str(root / "src"), strategy, duration, 3)
                     rows.append((a / b, a, b))
                 rows.sort()
                 r, a, b = rows[len(rows) // 2]

@@ -7,8 +7,10 @@ import click
 from ..control.laws import uses_hinf_gain
 from ..limits import MAX_REALIZATIONS
 from ..parameter_sets import wang2021
-from ._base import (DURATION, FIELD_UPPER, GQ, SEED, SPEED, TIME_STEP, LawChoice, Quantity, _device_strategies,
-    _emit_json, _gain, _load_params, _out_dir, _quiet_option, _track_options, cli)
+from ._base import (
+    DURATION, FIELD_UPPER, GQ, SEED, SPEED, TIME_STEP, LawChoice, Quantity, _device_strategies, _emit_json, _gain,
+    _load_params, _out_dir, _quiet_option, _track_options, cli,
+)
 
 
 def _mc_options(f):

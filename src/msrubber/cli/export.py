@@ -7,8 +7,10 @@ import math
 import click
 
 from ..parameter_sets import wang2021
-from ._base import (FORCE_MODE, SLEW_RATE, TAU_B, TIME_STEP, LawChoice, _emit_json, _gain, _inverse_model_options,
-    _inverse_options, _load_params, _ms_rubber_device, _out_dir, _out_file, cli)
+from ._base import (
+    FORCE_MODE, SLEW_RATE, TAU_B, TIME_STEP, LawChoice, _emit_json, _gain, _inverse_model_options, _inverse_options,
+    _load_params, _ms_rubber_device, _out_dir, _out_file, cli,
+)
 
 
 @cli.group()

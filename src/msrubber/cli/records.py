@@ -7,8 +7,10 @@ import json
 import click
 import numpy as np
 
-from ._base import (SEED, TAU_B, TESLA_PER_AMPERE, Quantity, _emit_json, _jsonable, _ms_rubber_device, _out_dir,
-    _out_file, _quiet_option, cli)
+from ._base import (
+    SEED, TAU_B, TESLA_PER_AMPERE, Quantity, _emit_json, _jsonable, _ms_rubber_device, _out_dir, _out_file,
+    _quiet_option, cli,
+)
 
 
 @cli.group()

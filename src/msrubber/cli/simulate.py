@@ -7,9 +7,10 @@ import numpy as np
 
 from ..control.laws import uses_hinf_gain
 from ..parameter_sets import wang2021
-from ._base import (FORCE_MODE, INVERSE_METHOD, SEED, SLEW_RATE, TAU_B, LawChoice, Quantity, _build_road,
-    _device_strategies, _emit_json, _gain, _load_params, _out_dir, _out_file, _quiet_option, _road_options,
-    _vehicle_options, cli)
+from ._base import (
+    FORCE_MODE, INVERSE_METHOD, SEED, SLEW_RATE, TAU_B, LawChoice, Quantity, _build_road, _device_strategies,
+    _emit_json, _gain, _load_params, _out_dir, _out_file, _quiet_option, _road_options, _vehicle_options, cli,
+)
 
 
 @cli.command()

@@ -19,11 +19,11 @@ from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
-from ..exceptions import ParameterError
+from ..exceptions import InputError, ParameterError
 from ..parameter_sets import wang2021
 
 __all__ = ["Law", "LawSpec", "LawConstants", "Tunable", "LAWS", "register_law", "unregister_law", "law", "law_names",
-           "corner_law", "paper_law_names", "uses_hinf_gain", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
+           "corner_law", "paper_law_names", "uses_hinf_gain", "resolve_device_strategies", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
 
 #: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
 #: gain's body-velocity term, 2952 N s/m) and of the hybrid law's share [-]
@@ -198,6 +198,33 @@ def register_law(spec: LawSpec, replace: bool = False) -> LawSpec:
 def uses_hinf_gain(names) -> bool:
     """Whether any of the laws ``names`` runs on the H-infinity gain (:attr:`LawSpec.hinf_gain`)."""
     return any(n in LAWS and LAWS[n].hinf_gain for n in ([names] if isinstance(names, str) else names))
+
+
+def resolve_device_strategies(device_names: Sequence[str], strategy: str, per_device=None, vehicle: str = "vehicle") -> tuple:
+    """The strategy of every device of a vehicle, in device order: ``strategy`` unless ``per_device`` (a
+    mapping of device name to strategy) names the device. A law that acts on the whole vehicle
+    (:attr:`LawSpec.whole_vehicle`: active, lqr) must be every device's or none's.
+
+    Raises
+    ------
+    InputError
+        For a device name that ``vehicle`` does not have, an unknown strategy, or a whole-vehicle law mixed
+        with others.
+    """
+    per = dict(per_device or {})
+    unknown = [k for k in per if k not in device_names]
+    if unknown:
+        raise InputError(f"device_strategies names device {unknown[0]!r}; this {vehicle} car has "
+                         f"{', '.join(device_names)}")
+    out = tuple(per.get(name, strategy) for name in device_names)
+    for name, st in zip(device_names, out):
+        if st not in LAWS:
+            raise InputError(f"unknown strategy {st!r} for device {name!r}; choose from {', '.join(LAWS)}")
+    whole = [st for st in dict.fromkeys(out) if LAWS[st].whole_vehicle]
+    if whole and len(set(out)) > 1:
+        raise InputError(f"the {whole[0]} strategy acts on the whole vehicle: give it to every device or none "
+                         f"(got {dict(zip(device_names, out))})")
+    return out
 
 
 def unregister_law(name: str) -> None:

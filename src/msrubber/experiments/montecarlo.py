@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .._io import atomic_write_text, ensure_dir
+from ..control.laws import resolve_device_strategies
 from ..control.strategies import ALL_STRATEGIES, PAPER_STRATEGIES
 from ..exceptions import InputError, LimitError
 from ..limits import MAX_SWEEP_POINTS, check_job, check_record
@@ -26,10 +27,10 @@ from ..materials.parameters import MSRubberParameters
 from ..parameter_sets import DEFAULT_MAXWELL, get_parameter_set, wang2021
 from ..roads import random_road, random_road_pair
 from ..scenario import (ControlSetup, build_simulation, check_constants, design_gain, is_paper_car, lqr_gain_for,
-    strategy_setup)
+                        strategy_setup)
 from ..schema import check, check_field_range, check_seat
 from ..simulation import METRICS
-from ..simulation.vehicle import VehicleSimulation, track_width
+from ..simulation.vehicle import track_width
 from ..vehicle import MSRubberDevice
 from ..vehicle.actuator import FieldActuator
 from ..vehicle.model import VehicleModel, load_vehicle, vehicle_job_value
@@ -122,7 +123,7 @@ class MonteCarloConfig:
             if model is None:
                 raise InputError("device_strategies need a half or full car (the quarter car has one device)")
             for s in self.strategies:  # names and mixtures (active, lqr act on the whole car) are checked now
-                VehicleSimulation(model, s, None, device_strategies=dict(self.device_strategies)).device_strategy_names()
+                resolve_device_strategies(model.device_names, s, self.device_strategies, model.type)
 
         object.__setattr__(self, "constants", check_constants(self.constants, self.strategies,
                                                               (self.B_lower, self.B_upper)))

@@ -18,7 +18,8 @@ from typing import Mapping, NamedTuple
 import numpy as np
 
 from ..control import LTIPlant, lqr_gain
-from ..control.laws import GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SENSORS, SKYHOOK_C, Law, LawConstants, law
+from ..control.laws import (GROUNDHOOK_C, HYBRID_ALPHA, LAWS, SENSORS, SKYHOOK_C, Law, LawConstants, law,
+                            resolve_device_strategies)
 from ..control.strategies import ActiveForce, Strategy
 from ..exceptions import ConvergenceError, InputError, ParameterError
 from ..inverse.solver import InverseOptions, _method_code
@@ -298,23 +299,9 @@ class VehicleSimulation:
     def device_strategy_names(self) -> tuple:
         """The strategy of every device, in device order: ``strategy`` unless ``device_strategies`` names
         the device (resolved by name here, once, so that the kernel sees only indices)."""
-        names = self.model.device_names
         if isinstance(self.strategy, Strategy):
             return (self.strategy.name,)
-        per = dict(self.device_strategies or {})
-        unknown = [k for k in per if k not in names]
-        if unknown:
-            raise InputError(f"device_strategies names device {unknown[0]!r}; this {self.model.type} car has "
-                             f"{', '.join(names)}")
-        out = tuple(per.get(name, self.strategy) for name in names)
-        for name, st in zip(names, out):
-            if st not in LAWS:
-                raise InputError(f"unknown strategy {st!r} for device {name!r}; choose from {', '.join(LAWS)}")
-        whole = [st for st in dict.fromkeys(out) if LAWS[st].whole_vehicle]
-        if whole and len(set(out)) > 1:
-            raise InputError(f"the {whole[0]} strategy acts on the whole vehicle: give it to every device or none "
-                             f"(got {dict(zip(names, out))})")
-        return out
+        return resolve_device_strategies(self.model.device_names, self.strategy, self.device_strategies, self.model.type)
 
     def constants(self, device=None) -> LawConstants:
         """The numbers that the laws read (:class:`~msrubber.control.laws.LawConstants`). For an MR damper
