@@ -31,8 +31,9 @@ import numpy as np
 from .exceptions import ConfigError
 from .limits import MAX_FIELD_T, MAX_REALIZATIONS, MAX_SEED, MAX_SPEED_KMH, MIN_DT_S
 
-__all__ = ["Field", "FIELDS", "FORCE_MODES", "INVERSE_METHODS", "TRACKS", "check", "check_number", "check_choice", "number_rule",
-           "check_field_range", "check_seat", "show", "located", "json_key_lines", "line_of"]
+__all__ = ["Field", "FIELDS", "FORCE_MODES", "INVERSE_METHODS", "TRACKS", "MAX_SEAT_M", "check", "check_number",
+           "check_choice", "number_rule", "check_field_range", "check_seat", "show", "located", "json_key_lines",
+           "line_of"]
 
 #: the force laws of the linearised device (Eq. 30): "linear+u" (the linear spring plus the control
 #: force) or "u" (the control force alone)
@@ -214,7 +215,8 @@ def check_field_range(key: str, value, *, origin: str | None = None, line: int |
             limit = " (the physical limit, msrubber.limits.MAX_FIELD_T)" if why.startswith("must be <=") else ""
             raise located(key, value, f"{end} bound {why}{limit}", origin=origin, line=line, error=error)
     if not float(lo) < float(hi):
-        raise located(key, value, "must be [lower, upper] with upper > lower [T]", origin=origin, line=line, error=error)
+        raise located(key, value, "must be [lower, upper] with upper > lower [T]", origin=origin, line=line,
+                      error=error)
     return float(lo), float(hi)
 
 

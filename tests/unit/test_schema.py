@@ -181,7 +181,8 @@ def _paths(value, path=""):
 
 
 @settings(max_examples=150, deadline=None)
-@given(data=st.dictionaries(st.text("abc", min_size=1, max_size=3), _json, max_size=4), indent=st.sampled_from([1, 2, 4]))
+@given(data=st.dictionaries(st.text("abc", min_size=1, max_size=3), _json, max_size=4),
+       indent=st.sampled_from([1, 2, 4]))
 def test_json_key_lines_point_at_the_key(data, indent):
     """Every key path's line is the line that holds the key (indented JSON: one key per line; found here
     from the text's lines, independently of the scanner)."""

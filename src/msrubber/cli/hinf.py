@@ -65,13 +65,7 @@ def hinf(alpha, beta, measure, plant_files, structure_file, k0, max_iter, no_ref
     in [m] or [m/s], so K is in [N/m] and [N s/m]. full_order_gamma is the full-order optimum
     (hinfsyn), the bound that no controller beats, where the plant is regular (else null).
     """
-    from ..control import (
-        LTIPlant,
-        closed_loop_hinf_norm,
-        load_plant,
-        load_structure,
-        synthesize_sof_hinf,
-    )
+    from ..control import LTIPlant, closed_loop_hinf_norm, load_plant, load_structure, synthesize_sof_hinf
 
     quarter_car = not plant_files
     extra = {}

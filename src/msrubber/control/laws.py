@@ -23,7 +23,8 @@ from ..exceptions import InputError, ParameterError
 from ..parameter_sets import wang2021
 
 __all__ = ["Law", "LawSpec", "LawConstants", "Tunable", "LAWS", "register_law", "unregister_law", "law", "law_names",
-           "corner_law", "paper_law_names", "uses_hinf_gain", "resolve_device_strategies", "SENSORS", "LawNames", "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
+           "corner_law", "paper_law_names", "uses_hinf_gain", "resolve_device_strategies", "SENSORS", "LawNames",
+           "SKYHOOK_C", "GROUNDHOOK_C", "HYBRID_ALPHA"]
 
 #: defaults of the classical semi-active laws [N s/m] (illustrative choices, in the range of the H-infinity
 #: gain's body-velocity term, 2952 N s/m) and of the hybrid law's share [-]
@@ -200,7 +201,8 @@ def uses_hinf_gain(names) -> bool:
     return any(n in LAWS and LAWS[n].hinf_gain for n in ([names] if isinstance(names, str) else names))
 
 
-def resolve_device_strategies(device_names: Sequence[str], strategy: str, per_device=None, vehicle: str = "vehicle") -> tuple:
+def resolve_device_strategies(device_names: Sequence[str], strategy: str, per_device=None,
+                              vehicle: str = "vehicle") -> tuple:
     """The strategy of every device of a vehicle, in device order: ``strategy`` unless ``per_device`` (a
     mapping of device name to strategy) names the device. A law that acts on the whole vehicle
     (:attr:`LawSpec.whole_vehicle`: active, lqr) must be every device's or none's.

@@ -301,7 +301,8 @@ class VehicleSimulation:
         the device (resolved by name here, once, so that the kernel sees only indices)."""
         if isinstance(self.strategy, Strategy):
             return (self.strategy.name,)
-        return resolve_device_strategies(self.model.device_names, self.strategy, self.device_strategies, self.model.type)
+        return resolve_device_strategies(self.model.device_names, self.strategy, self.device_strategies,
+                                         self.model.type)
 
     def constants(self, device=None) -> LawConstants:
         """The numbers that the laws read (:class:`~msrubber.control.laws.LawConstants`). For an MR damper

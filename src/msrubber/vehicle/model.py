@@ -161,7 +161,7 @@ def _device(spec, where: str, key: str):
         return spec
     if not isinstance(spec, Mapping):
         raise _keyed(f"{where}.device must be an object with the keys {', '.join(_DEVICE_KEYS)} (or type "
-                             "'mr-damper' and its keys)", key or None)
+                     "'mr-damper' and its keys)", key or None)
     kind = spec.get("type", "ms-rubber")
     if kind not in DEVICE_TYPES:
         raise _keyed(f"{where}.device.type = {kind!r}; choose {' or '.join(DEVICE_TYPES)}", _join(key, "type"))
