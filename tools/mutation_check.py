@@ -507,6 +507,9 @@ MUTATIONS = [
              (FM,)),
     Mutation("corner-law-gain-slot", "control/laws.py", "gain[SENSORS.index(s)] = v", "gain[SENSORS.index(s) - 1] = v",
              (FM,)),
+    Mutation("hinf-last-linear-step-dropped", "control/hinf/nonsmooth.py", "        fl, xl = _sqp(lin, x, max_evals)\n",
+             "        fl, xl = math.inf, x\n",
+             (U + "test_hinf.py::test_the_last_minimax_step_on_the_norm_itself_finishes_the_descent",)),
     # --- the one configuration schema (issue 27): one rule at every door, a file's key and line
     Mutation("schema-open-bound-closed", "schema.py", "(v <= low if low_open else v < low)", "(v < low)",
              (U + "test_schema.py",)),

@@ -593,3 +593,14 @@ def test_compleib_plants_stabilised_only_by_the_wide_search(compleib, name):
     plant = LTIPlant.from_dict(compleib[name], name=name)
     K = stabilizing_gain(plant, seed=0)
     assert np.max(np.linalg.eigvals(plant.A + plant.Bu @ K @ plant.Cy).real) < 0
+
+
+def test_the_last_minimax_step_on_the_norm_itself_finishes_the_descent(compleib):
+    """COMPleib TF3, seed 0: the nonsmooth stage on log gamma alone ends at 0.30952 (measured 2026-12-18,
+    before the last step on gamma itself was added; docs/interpretations.md H12), and the last step goes on
+    to 0.30250 from that point. The bound sits between the two, so the test fails without the step."""
+    plant = LTIPlant.from_dict(compleib["TF3"], name="TF3")
+    d = synthesize_sof_hinf(plant, seed=0)
+    assert d.stable
+    assert d.gamma <= 0.305
+    assert d.gamma == pytest.approx(closed_loop_hinf_norm(plant, d.K).norm, rel=1e-9)

@@ -103,8 +103,9 @@ def _map(fn, tasks, pool):
 def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_gain_norm, alt: _Scaled | None = None,
                pool=None):
     """BFGS from every start; the best two further by BFGS and then the minimax step; then cycles of
-    gradient sampling and the minimax step from the best; returns candidates (value, K, refined) in plant
-    units, the number of exact-norm evaluations and of starts.
+    gradient sampling and the minimax step from the best, all on the log of the norm; then one minimax step
+    on the norm itself; returns candidates (value, K, refined) in plant units, the number of exact-norm
+    evaluations and of starts.
 
     ``alt``: other balanced coordinates (the system matrix's, where ``sc`` balances A alone). Every start
     then also gets its short BFGS run there, from the same gain; the best two runs in ``sc`` continue as
@@ -167,5 +168,14 @@ def _nonsmooth(sc: _Scaled, starts_K, restarts, samples, seed, max_evals, max_ga
             if not fx < before - 1e-5:  # log values: a relative gain of 1e-5
                 break
         results.append((fx, x, j))  # each step returns the best point it saw: fx never exceeds the start's
+        # a last minimax step on the norm itself, not its logarithm: on COMPleib IH (21 states) the log
+        # objective's polish stops at 2.9e-4 (seed 0) and 2.2e-4 (seed 1), and this step goes on to 2.7e-5
+        # and 2.1e-5 (4600 and 6000 evaluations); where it has nothing to add it stops at once (ROC5: 1 and
+        # 13 evaluations, AC12 95). Its point is one more candidate, so the certified result can only gain.
+        lin = _Objective(coords[j], max_gain_norm)
+        fl, xl = _sqp(lin, x, max_evals)
+        if math.isfinite(fl) and fl > 0:
+            results.append((math.log(fl), xl, j))
+        remote += lin.evaluations
     out = [(math.exp(fx), coords[j].from_scaled(coords[j].expand(x)), True) for fx, x, j in results]
     return out, remote + sum(o.evaluations for o in objectives), len(starts) * len(objectives)
