@@ -49,8 +49,8 @@ class Field:
     """One configuration value: its unit and bounds, or its choices.
 
     ``low`` and ``high`` bound a number (``low_open``: the bound itself is refused); ``integer`` asks for
-    an integer; ``allow_inf`` admits +inf (a slew rate without limit); ``choices`` makes it a string of
-    these. ``doc`` is what the value is.
+    an integer; ``choices`` makes it a string of these. ``doc`` is what the value is. Every number is
+    finite (a result that holds it must be writable as JSON).
     """
 
     name: str
@@ -60,7 +60,6 @@ class Field:
     high: float | None = None
     low_open: bool = False
     integer: bool = False
-    allow_inf: bool = False
     choices: tuple | None = None
 
     @property
@@ -87,8 +86,7 @@ FIELDS: dict[str, Field] = _fields(
     Field("inverse_method", "method of the inverse model", choices=INVERSE_METHODS),
     Field("tracks", "the full car's right-hand random track", choices=TRACKS),
     Field("tau_B", "time constant of the field's first-order lag", "s", 0.0, 1e3),
-    Field("slew_rate", "largest rate of change of the field (0 or inf: no limit)", "T/s", 0.0, None,
-          allow_inf=True),
+    Field("slew_rate", "largest rate of change of the field (0: no limit)", "T/s", 0.0, 1e9),
     Field("resistance", "coil resistance", "ohm", 0.0, 1e6),
     Field("tesla_per_ampere", "field per coil current", "T/A", 0.0, 1e3, low_open=True),
     Field("alpha", "H-infinity weight on the body acceleration (Eq. 27)", "", 0.0, 1e6),
@@ -128,7 +126,7 @@ def located(key: str, value, why: str, *, origin: str | None = None, line: int |
 
 
 # ------------------------------------------------------------------------------------- validation
-def number_rule(value, unit: str, low, high, low_open: bool, integer: bool, allow_inf: bool):
+def number_rule(value, unit: str, low, high, low_open: bool, integer: bool):
     """``(number, None)`` for a value within its rule, else ``(None, why)``."""
     u = f" {unit}" if unit else ""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -139,7 +137,7 @@ def number_rule(value, unit: str, low, high, low_open: bool, integer: bool, allo
         v = int(value)
     else:
         v = float(value)
-        if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
+        if not math.isfinite(v):
             return None, "must be finite"
     if low is not None and (v <= low if low_open else v < low):
         return None, f"must be {'>' if low_open else '>='} {low:g}{u}"
@@ -149,7 +147,7 @@ def number_rule(value, unit: str, low, high, low_open: bool, integer: bool, allo
 
 
 def check_number(key: str, value, *, unit: str = "", low=None, high=None, low_open: bool = False,
-                 integer: bool = False, allow_inf: bool = False, origin: str | None = None, line: int | None = None,
+                 integer: bool = False, origin: str | None = None, line: int | None = None,
                  error: type[Exception] = ConfigError):
     """``value`` as a float (an int with ``integer``) within its bounds; a bool or a string is not a number.
 
@@ -158,7 +156,7 @@ def check_number(key: str, value, *, unit: str = "", low=None, high=None, low_op
     ConfigError
         (or ``error``) naming ``key``, the value, the unit and the rule that it breaks.
     """
-    v, why = number_rule(value, unit, low, high, low_open, integer, allow_inf)
+    v, why = number_rule(value, unit, low, high, low_open, integer)
     if why is not None:
         raise located(key, value, why, origin=origin, line=line, error=error)
     return v
@@ -197,7 +195,7 @@ def check(name: str, value, *, key: str | None = None, origin: str | None = None
     if (f.low is not None and (low is None or low < f.low)) or (f.high is not None and (high is None or high > f.high)):
         raise ValueError(f"check({name!r}): narrow may only tighten the bounds [{f.low}, {f.high}]")
     return check_number(key, value, unit=f.unit, low=low, high=high, low_open=f.low_open and low == f.low,
-                        integer=f.integer, allow_inf=f.allow_inf, origin=origin, line=line, error=error)
+                        integer=f.integer, origin=origin, line=line, error=error)
 
 
 def check_field_range(key: str, value, *, origin: str | None = None, line: int | None = None,
@@ -210,7 +208,7 @@ def check_field_range(key: str, value, *, origin: str | None = None, line: int |
                       error=error) from None
     for v, name, end in ((lo, "B_lower", "the lower"), (hi, "B_upper", "the upper")):
         f = FIELDS[name]
-        _, why = number_rule(v, "T", f.low, f.high, f.low_open, False, False)
+        _, why = number_rule(v, "T", f.low, f.high, f.low_open, False)
         if why is not None:
             limit = " (the physical limit, msrubber.limits.MAX_FIELD_T)" if why.startswith("must be <=") else ""
             raise located(key, value, f"{end} bound {why}{limit}", origin=origin, line=line, error=error)

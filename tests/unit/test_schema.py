@@ -45,11 +45,13 @@ def test_every_number_field_keeps_its_bounds(name):
                 check(name, bad)
 
 
-def test_infinity_only_where_it_means_no_limit():
-    assert check("slew_rate", math.inf) == math.inf
-    for name in ("speed_kmh", "duration", "tau_B"):
+def test_no_value_is_infinite():
+    """Not even a slew rate (0 is "no limit"): a result that holds the value must be writable as JSON."""
+    for name in ("slew_rate", "speed_kmh", "duration", "tau_B"):
         with pytest.raises(ConfigError, match="must be finite"):
             check(name, math.inf)
+    with pytest.raises(ParameterError, match="must be finite"):
+        FieldActuator(slew_rate=math.inf)
 
 
 def test_a_narrowed_bound_only_tightens():

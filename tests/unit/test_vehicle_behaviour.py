@@ -154,7 +154,7 @@ def test_field_lag_and_slew_follow_their_definitions(vehicle, tau, slew):
     """The applied field under the on-off skyhook, step by step: the command through the first-order lag
     tau dB/dt = B_cmd - B (exact for a command held over the step: B_k = B_cmd + (B_k-1 - B_cmd)
     exp(-dt/tau)), then limited to a change of slew x dt per step."""
-    act = FieldActuator(tau_B=tau, slew_rate=slew if slew else math.inf)
+    act = FieldActuator(tau_B=tau, slew_rate=slew)
     res = VehicleSimulation(vehicle, "skyhook", bump(1.0), actuator=act).run()
     dt = res.dt
     lag = math.exp(-dt / tau) if tau else 0.0

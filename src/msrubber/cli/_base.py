@@ -41,18 +41,17 @@ class Quantity(click.ParamType):
 
     name = "FLOAT"
 
-    def __init__(self, unit: str, low=None, high=None, low_open=False, high_open=False, allow_inf=False):
+    def __init__(self, unit: str, low=None, high=None, low_open=False, high_open=False):
         self.unit, self.low, self.high, self.low_open, self.high_open = unit, low, high, low_open, high_open
-        self.allow_inf = allow_inf
 
     @classmethod
     def of(cls, name: str) -> Quantity:
         """The option type of the shared value ``name`` (a key of :data:`msrubber.schema.FIELDS`)."""
         f = FIELDS[name]
-        return cls(f.unit, f.low, f.high, low_open=f.low_open, allow_inf=f.allow_inf)
+        return cls(f.unit, f.low, f.high, low_open=f.low_open)
 
     def check(self, v: float, raw, param, ctx) -> float:
-        _, why = number_rule(v, self.unit, self.low, self.high, self.low_open, False, self.allow_inf)
+        _, why = number_rule(v, self.unit, self.low, self.high, self.low_open, False)
         if why is None and self.high_open and self.high is not None and v == self.high:
             why = f"must be < {self.high:g}" + (f" {self.unit}" if self.unit else "")
         if why is not None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +25,7 @@ class FieldActuator:
     tau_B : float
         Time constant [s]; 0 (default) is the paper's instantaneous field.
     slew_rate : float
-        Largest rate of change [T/s]; 0 or inf means no limit.
+        Largest rate of change [T/s], finite; 0 means no limit.
     resistance : float
         Coil resistance R [ohm]. Illustrative default (not from the paper): 4 ohm.
     tesla_per_ampere : float
@@ -44,7 +43,7 @@ class FieldActuator:
 
     @property
     def kernel_slew(self) -> float:
-        return 0.0 if not math.isfinite(self.slew_rate) else float(self.slew_rate)
+        return float(self.slew_rate)
 
     def power(self, field_T) -> np.ndarray:
         """Coil power [W] for the applied field [T]."""
